@@ -1,50 +1,92 @@
-"""Open-loop planning effort of the chapter 4 reactive planner (issue 4's 2 % bar).
+"""Open-loop planning effort of the chapter 4 reactive and hybrid planners (issue 4's 2 % bar).
 
 For 16 belief states of the chapter 4 case study (benchmarks/bench_planners.py), plan at the
-default effort (150 annealing iterations, 16 rollouts) and at ten times the iterations, then
-value both plans with the same 1 500 fresh rollouts. Prints the mean value of each and the
-default's shortfall. (The closed-loop comparison is examples/experiments/effort_ch4.toml.)
+default effort and at ten times the annealing iterations, then value both plans with the
+same fresh random numbers: the reactive plans with 1 500 rollouts (eq. 4.16), the hybrid
+plans with 400 sampled branchings, each re-planned (eq. 4.14). Prints the mean value of each
+and the default's shortfall. (The closed-loop comparison is
+examples/experiments/effort_ch4.toml.)
 
-Usage: python benchmarks/bench_planner_effort.py. Exit status 1 if the shortfall is >= 2 %.
+Usage: python benchmarks/bench_planner_effort.py [--planners reactive,hybrid] [--states 16].
+Exit status 1 if a shortfall is >= 2 %.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 
 import numpy as np
 from bench_planners import belief_states  # this folder is on sys.path when run as a script
 
+from ssm.planners import kernels
 from ssm.planners.model import PlanModel
-from ssm.planners.policies import ReactivePlanner, Schedule
+from ssm.planners.policies import (
+    BranchState,
+    HybridPlanner,
+    ReactivePlanner,
+    Schedule,
+    hybrid_value,
+    warm_up_kernels,
+)
 
-SETTINGS = {"1x": (150, 16), "10x": (1500, 16)}
+T_START, T_END = 0.05, 0.0005
+INNER = Schedule(40, T_START, T_END)
+# planner -> effort -> annealing iterations (the hybrid's: its own, and its FSOA start's);
+# the other settings are fig4_18.toml's
+EFFORTS = {"reactive": {"1x": (150,), "10x": (1500,)},
+           "hybrid": {"1x": (60, 1500), "10x": (600, 15000)}}
 
 
-def main() -> int:
-    states = belief_states(16)
-    values = {k: [] for k in SETTINGS}
-    cpu = {k: [] for k in SETTINGS}
-    for i, state in enumerate(states):
-        model = PlanModel.from_state(state, 0.05)
-        fresh = model.rollout_uniforms(np.random.default_rng(777 + i), 1500)
-        for name, (iterations, samples) in SETTINGS.items():
-            ReactivePlanner(Schedule(iterations, 0.05, 0.0005), 0.05,
-                            np.random.default_rng(i), samples).plan(state)  # compile / load
-            planner = ReactivePlanner(Schedule(iterations, 0.05, 0.0005), 0.05,
-                                      np.random.default_rng(i), samples)
-            c0 = time.thread_time()
-            planner.plan(state)
-            cpu[name].append(time.thread_time() - c0)
-            values[name].append(model.value(planner._previous[2], 1, fresh))
-    v1, v10 = np.mean(values["1x"]), np.mean(values["10x"])
-    gap = (v10 - v1) / v10
-    for name in SETTINGS:
-        print(f"reactive {name:<4} value {np.mean(values[name]):.4f}  "
-              f"median CPU per plan {1e3 * np.median(cpu[name]):.1f} ms")
-    print(f"default's shortfall against 10x: {100 * gap:+.2f} % (bar: < 2 %)")
-    return 0 if gap < 0.02 else 1
+def make(planner: str, iterations: tuple[int, ...], seed: int):
+    rng = np.random.default_rng(seed)
+    schedule = Schedule(iterations[0], T_START, T_END)
+    if planner == "reactive":
+        return ReactivePlanner(schedule, 0.05, rng, 16)
+    return HybridPlanner(schedule, 0.05, rng, 1, (8,), INNER, start_iterations=iterations[1])
+
+
+def fresh_value(planner: str, model: PlanModel, seq: np.ndarray, seed: int) -> float:
+    """The plan's value under fresh random numbers, the same for both efforts."""
+    rng = np.random.default_rng(seed)
+    if planner == "reactive":
+        return model.value(seq, 1, model.rollout_uniforms(rng, 1500))
+    root = BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0, model.alive0,
+                       np.zeros(model.H + 1, dtype=np.int64), 0)
+    kernels.seed(seed)  # the re-plans' annealing draws
+    uniforms = rng.random((400, model.H * (model.n_known + 1) + 1))
+    return hybrid_value(model, seq, root, 0, 1, (400,), INNER, rng, uniforms)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--planners", default="reactive,hybrid")
+    ap.add_argument("--states", type=int, default=16)
+    args = ap.parse_args(argv)
+    warm_up_kernels()
+    states = belief_states(args.states)
+    status = 0
+    for planner in args.planners.split(","):
+        values = {k: [] for k in EFFORTS[planner]}
+        cpu = {k: [] for k in EFFORTS[planner]}
+        for i, state in enumerate(states):
+            model = PlanModel.from_state(state, 0.05)
+            for name, iterations in EFFORTS[planner].items():
+                p = make(planner, iterations, i)
+                c0 = time.thread_time()
+                p.plan(state)
+                cpu[name].append(time.thread_time() - c0)
+                values[name].append(fresh_value(planner, model, p._previous[2], 777 + i))
+        v1, v10 = np.mean(values["1x"]), np.mean(values["10x"])
+        gap = (v10 - v1) / v10
+        for name in EFFORTS[planner]:
+            print(f"{planner:<8} {name:<4} value {np.mean(values[name]):.4f}  "
+                  f"median CPU per plan {1e3 * np.median(cpu[name]):.1f} ms", flush=True)
+        print(f"{planner}: default's shortfall against 10x: {100 * gap:+.2f} % (bar: < 2 %)",
+              flush=True)
+        status |= gap >= 0.02
+    return int(status)
 
 
 if __name__ == "__main__":

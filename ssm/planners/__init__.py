@@ -16,7 +16,7 @@ from ssm.grid import Grid
 from ssm.planners.base import KnownTarget, Plan, Planner, PlanningState
 from ssm.planners.greedy import GreedyPlanner
 from ssm.planners.lawnmower import LawnmowerPlanner
-from ssm.validation import ConfigError, Field, boolean, describe, integer, number
+from ssm.validation import ConfigError, Field, boolean, choice, describe, integer, number
 
 __all__ = [
     "PLANNERS",
@@ -112,7 +112,7 @@ def _hybrid(scenario, grid, rng):
     samples = samples * levels if len(samples) == 1 else samples
     inner = Schedule(p["inner_iterations"], p["t_start"], p["t_end"])
     return HybridPlanner(_schedule(p), scenario.belief.loss_threshold, rng, levels,
-                         tuple(samples), inner)
+                         tuple(samples), inner, p["estimator"], p["start_iterations"])
 
 
 # The team planners plan for either kind of target; their annealing effort and temperature
@@ -209,6 +209,10 @@ PLANNERS: dict[str, PlannerSpec] = {
          "branch_samples": Field(_samples_list, (8,), "m(k), sampled branchings per level"),
          "inner_iterations": Field(integer(1, 10_000_000), 40,
                                    "annealing iterations of each re-plan inside a branch"),
+         "start_iterations": Field(integer(1, 10_000_000), 1500,
+                                   "FSOA annealing iterations of the start trajectory chi_f"),
+         "estimator": Field(choice("difference", "direct"), "difference",
+                            "V_f(chi) + mean re-planning gain, or the direct mean (eq. 4.14)"),
          **_ANNEAL},
         _check_hybrid,
         single_agent=True,

@@ -23,7 +23,6 @@ from ssm.vehicle import WaypointPath
 
 FSOA, REACTIVE = 0, 1
 CAPACITY = 48  # most vertices in a base trajectory (a 10 s horizon needs about ten)
-FSOA_START_ITERATIONS = 150  # the hybrid planner's annealing starts from an FSOA plan
 
 
 @dataclass(frozen=True)
@@ -167,16 +166,19 @@ class HybridPlanner(AnnealingPlanner):
     name = "hybrid"
 
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
-                 levels: int, samples: tuple[int, ...], inner: Schedule) -> None:
+                 levels: int, samples: tuple[int, ...], inner: Schedule,
+                 estimator: str = "difference", start_iterations: int = 1500) -> None:
         super().__init__(schedule, loss_threshold, rng)
         self.levels = levels
         self.branch_samples = samples
         self.inner = inner
+        self.control_variate = _control_variate(estimator)
+        self.start_iterations = start_iterations
 
     def search(self, model: PlanModel, seq0: np.ndarray) -> tuple[np.ndarray, float]:
         # Start from the best FSOA trajectory chi_f (cheap: its value is exact), as the proof
         # of Theorem 4.5 builds the hybrid policy on chi_f: V_m(chi_f) >= V_f(chi_f).
-        fsoa = Schedule(FSOA_START_ITERATIONS, self.schedule.t_start, self.schedule.t_end)
+        fsoa = Schedule(self.start_iterations, self.schedule.t_start, self.schedule.t_end)
         seq0, _ = anneal_root(model, seq0, FSOA, fsoa, model.no_uniforms())
         root = BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0,
                            model.alive0, np.zeros(model.H + 1, dtype=np.int64), 0)
@@ -185,17 +187,35 @@ class HybridPlanner(AnnealingPlanner):
 
         def objective(seq: np.ndarray) -> float:
             return hybrid_value(model, seq, root, 0, self.levels, self.branch_samples,
-                                self.inner, self.rng, fixed)
+                                self.inner, self.rng, fixed, self.control_variate)
 
         return anneal_python(objective, seq0, model.n_cand, self.schedule, self.rng)
 
 
+def _control_variate(estimator: str) -> bool:
+    if estimator not in ("difference", "direct"):
+        raise ValueError(f"hybrid estimator {estimator!r} is not known; allowed: 'difference', "
+                         "'direct'")
+    return estimator == "difference"
+
+
 def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: int,
                  levels: int, samples: tuple[int, ...], inner: Schedule,
-                 rng: np.random.Generator, uniforms: np.ndarray | None = None) -> float:
+                 rng: np.random.Generator, uniforms: np.ndarray | None = None,
+                 control_variate: bool = True) -> float:
     """V_i of eq. 4.14 for base trajectory ``seq`` from ``state`` (per step): the mean over
     m(level) sampled first branching events x of delta_x V_h + (1 - delta_x) V_i(chi_x^o),
-    where chi_x^o is re-planned in the branch (the best FSOA after the last level)."""
+    where chi_x^o is re-planned in the branch (the best FSOA after the last level).
+
+    ``control_variate`` (estimator "difference", the default) estimates it as the exact
+    V_f(chi) plus the mean gain of re-planning, V_i(chi_x^o) - V_f(chi_x^r), over the
+    sampled branches. V_f(chi) is the expectation of the first-event decomposition with chi^r
+    continued, so with K = 1 both estimators have the same mean; the difference one cancels
+    the noise of the event times and rewards and is never below V_f(chi) (Theorem 4.5 for
+    every estimate: each re-plan starts from chi_x^r and keeps the best it sees). With
+    K >= 2 the inner annealing keeps the best of noisy estimates, which biases both upward,
+    the direct one more. ``control_variate=False`` is the direct mean of the sampled
+    decompositions."""
     H, u0 = model.H, state.u
     seq = np.ascontiguousarray(seq, dtype=np.int64)
     cap = 2 * len(seq) + 2 * H + 8
@@ -214,7 +234,7 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
             model.pu, b.covered, model.bstar, model.ti, model.tj, b.anchor, b.alive, b.found,
             b.n_found, u)
         if t_x >= H:
-            total += hind / (H - u0)
+            total += 0.0 if control_variate else hind / (H - u0)
             continue
         b.x, b.y, b.u, b.n_found = px, py, t_x, nf
         rest = vc[seg:m]
@@ -225,11 +245,26 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
             cont = _best_fsoa(model, b, rest, inner)
         else:
             def deeper(s: np.ndarray, b=b) -> float:
-                return hybrid_value(model, s, b, level + 1, levels, samples, inner, rng)
+                return hybrid_value(model, s, b, level + 1, levels, samples, inner, rng,
+                                    None, control_variate)
 
             _, cont = anneal_python(deeper, rest, model.n_cand, inner, rng)
-        total += (hind + cont * (H - t_x)) / (H - u0)
-    return total / n_samples
+        if control_variate:  # gain >= 0: the re-plan's value is the best it saw from rest
+            total += (cont - fsoa_value_from(model, b, rest)) * (H - t_x) / (H - u0)
+        else:
+            total += (hind + cont * (H - t_x)) / (H - u0)
+    mean = total / n_samples
+    return fsoa_value_from(model, state, seq) + mean if control_variate else mean
+
+
+def fsoa_value_from(model: PlanModel, b: BranchState, seq: np.ndarray) -> float:
+    """V_f(chi, s): the exact FSOA value (per step) of ``seq`` from the belief state ``b``."""
+    seq = np.ascontiguousarray(seq, dtype=np.int64)
+    return float(kernels.evaluate(
+        FSOA, seq, len(seq), model.cand_x, model.cand_y, model.cand_kind, b.x, b.y, b.u,
+        model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu, b.covered,
+        model.bstar, model.cumb, model.ti, model.tj, b.anchor, b.alive, b.found, b.n_found,
+        np.zeros((1, 1))))
 
 
 def _best_fsoa(model: PlanModel, b: BranchState, seq0: np.ndarray, inner: Schedule) -> float:
@@ -305,6 +340,6 @@ def warm_up_kernels() -> None:
     solo = state.restricted_to((0,))
     FSOAPlanner(tiny, 0.05, rng).plan(solo)
     ReactivePlanner(tiny, 0.05, rng, 2).plan(solo)
-    HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny).plan(solo)
+    HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny, start_iterations=2).plan(solo)
     CooperativePlanner(tiny, 0.05, rng, 2).plan(state)
     _WARM = True

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ssm.cli import main
+from ssm.planners import kernels, make_planner
 from ssm.planners.base import KnownTarget, PlanningState
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import (
@@ -153,32 +154,84 @@ def test_theorem_4_7_reactive_value_at_least_fsoa(case):
     assert batches.mean() >= v_f - 3 * se - 1e-12, (batches.mean(), v_f, se)
 
 
+def _root(model) -> BranchState:
+    return BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0, model.alive0,
+                       np.zeros(model.H + 1, dtype=np.int64), 0)
+
+
 @pytest.mark.parametrize("case", range(3))
 def test_theorem_4_5_hybrid_value_at_least_fsoa(case):
+    """The direct Monte-Carlo mean of eq. 4.14 is >= V_f within its confidence bound, and
+    the difference estimator is >= V_f in every single estimate (no clamp: each re-plan
+    keeps the best value it sees from chi^r)."""
     model, seq = states_with_known_targets(3)[case]
     v_f = model.value(seq, FSOA)
     rng = np.random.default_rng(100 + case)
-    root = BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0, model.alive0,
-                       np.zeros(model.H + 1, dtype=np.int64), 0)
     inner = Schedule(20, 0.05, 0.0005)
-    samples = np.array([hybrid_value(model, seq, root, 0, 1, (1,), inner, rng)
-                        for _ in range(300)])
-    se = samples.std(ddof=1) / math.sqrt(len(samples))
-    assert samples.mean() >= v_f - 3 * se - 1e-12, (samples.mean(), v_f, se)
+    direct = np.array([hybrid_value(model, seq, _root(model), 0, 1, (1,), inner, rng,
+                                    control_variate=False) for _ in range(300)])
+    se = direct.std(ddof=1) / math.sqrt(len(direct))
+    assert direct.mean() >= v_f - 3 * se - 1e-12, (direct.mean(), v_f, se)
+    diff = np.array([hybrid_value(model, seq, _root(model), 0, 1, (2,), inner, rng)
+                     for _ in range(30)])
+    assert diff.min() >= v_f - 1e-12, (diff.min(), v_f)
+    deeper = [hybrid_value(model, seq, _root(model), 0, 2, (2, 1), Schedule(3, 0.05, 0.0005),
+                           rng) for _ in range(3)]  # K = 2
+    assert min(deeper) >= v_f - 1e-12, (deeper, v_f)
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_hybrid_difference_estimator_has_the_direct_mean(case):
+    """On the same sampled events the two estimators of eq. 4.14 differ by exactly the
+    sampled chi^r decomposition minus V_f (the re-planned values cancel), whose mean is 0
+    (next test): so with K = 1 they estimate one expectation, the difference one with less
+    spread."""
+    model, seq = states_with_known_targets(3)[case]
+    v_f = model.value(seq, FSOA)
+    inner, none = Schedule(20, 0.05, 0.0005), Schedule(0, 1.0, 1.0)
+    rng = np.random.default_rng(200 + case)
+    draws = model.H * (model.n_known + 1) + 1
+    direct, diff = [], []
+    for i in range(200):
+        u = rng.random((4, draws))
+        kernels.seed(i)  # the same re-plans: the annealing's draws come from numba's stream
+        d = hybrid_value(model, seq, _root(model), 0, 1, (4,), inner, rng, u,
+                         control_variate=False)
+        kernels.seed(i)
+        c = hybrid_value(model, seq, _root(model), 0, 1, (4,), inner, rng, u)
+        kept = hybrid_value(model, seq, _root(model), 0, 1, (4,), none, rng, u,
+                            control_variate=False)
+        assert d - c == pytest.approx(kept - v_f, abs=1e-12)
+        direct.append(d)
+        diff.append(c)
+    assert np.std(diff) < np.std(direct)
 
 
 def test_hybrid_decomposition_without_replanning_is_exactly_fsoa():
     """With no re-planning effort (0 inner iterations) every branch continues chi^r: the
-    sampled first-event decomposition of eq. 4.14 must average to V_f itself."""
+    sampled first-event decomposition of eq. 4.14 must average to V_f itself, and the
+    difference estimator must return V_f exactly."""
     model, seq = states_with_known_targets(1)[0]
     v_f = model.value(seq, FSOA)
     rng = np.random.default_rng(7)
-    root = BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0, model.alive0,
-                       np.zeros(model.H + 1, dtype=np.int64), 0)
-    samples = np.array([hybrid_value(model, seq, root, 0, 1, (1,), Schedule(0, 1.0, 1.0), rng)
-                        for _ in range(3000)])
+    none = Schedule(0, 1.0, 1.0)
+    samples = np.array([hybrid_value(model, seq, _root(model), 0, 1, (1,), none, rng,
+                                     control_variate=False) for _ in range(3000)])
     se = samples.std(ddof=1) / math.sqrt(len(samples))
     assert abs(samples.mean() - v_f) <= 4 * se, (samples.mean(), v_f, se)
+    assert hybrid_value(model, seq, _root(model), 0, 1, (4,), none, rng) == pytest.approx(
+        v_f, abs=1e-12)
+
+
+def test_hybrid_settings_reach_the_planner():
+    doc = apply_overrides(load_toml(CASE_STUDY), {
+        "planner.name": "hybrid", "planner.estimator": "direct",
+        "planner.start_iterations": 7})
+    planner = make_planner(scenario_from_dict(doc), None, np.random.default_rng(0))
+    assert (planner.control_variate, planner.start_iterations) == (False, 7)
+    default = make_planner(scenario_from_dict(apply_overrides(
+        load_toml(CASE_STUDY), {"planner.name": "hybrid"})), None, np.random.default_rng(0))
+    assert (default.control_variate, default.start_iterations) == (True, 1500)
 
 
 # ---------------------------------------------------------------------- Fig. 4.19
@@ -238,6 +291,8 @@ def test_same_seed_same_plan():
         ("hybrid", "branch_levels = 2\nbranch_samples = [4, 2, 1]",
          "has 3 entries for planner.branch_levels = 2"),
         ("hybrid", "inner_iterations = -3", "planner.inner_iterations = -3 is out of range"),
+        ("hybrid", "start_iterations = 0", "planner.start_iterations = 0 is out of range"),
+        ("hybrid", 'estimator = "exact"', "planner.estimator = 'exact' is not a known value"),
     ],
 )
 def test_bad_planner_parameters_give_one_line(tmp_path, capsys, planner, line, message):
