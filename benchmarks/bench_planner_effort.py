@@ -61,9 +61,13 @@ def fresh_value(planner: str, model: PlanModel, seq: np.ndarray, seed: int) -> f
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--planners", default="reactive,hybrid")
+    ap.add_argument("--planners", default="reactive,hybrid",
+                    help="comma-separated, from: " + ", ".join(EFFORTS))
     ap.add_argument("--states", type=int, default=16)
     args = ap.parse_args(argv)
+    unknown = [p for p in args.planners.split(",") if p not in EFFORTS]
+    if unknown:
+        ap.error(f"--planners {','.join(unknown)} is not known; allowed: {', '.join(EFFORTS)}")
     warm_up_kernels()
     states = belief_states(args.states)
     status = 0
@@ -85,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"median CPU per plan {1e3 * np.median(cpu[name]):.1f} ms", flush=True)
         print(f"{planner}: default's shortfall against 10x: {100 * gap:+.2f} % (bar: < 2 %)",
               flush=True)
-        status |= gap >= 0.02
+        status |= int(gap >= 0.02)
     return int(status)
 
 
