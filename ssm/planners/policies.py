@@ -233,8 +233,9 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
             b.x, b.y, vx, vy, m, u0, H, model.step, model.h, model.nx, model.ny, model.k,
             model.pu, b.covered, model.bstar, model.ti, model.tj, b.anchor, b.alive, b.found,
             b.n_found, u)
-        if t_x >= H:
-            total += 0.0 if control_variate else hind / (H - u0)
+        if t_x >= H:  # no event: no re-planning gain; the direct mean counts the hindsight
+            if not control_variate:
+                total += hind / (H - u0)
             continue
         b.x, b.y, b.u, b.n_found = px, py, t_x, nf
         rest = vc[seg:m]
