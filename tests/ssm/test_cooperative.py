@@ -19,6 +19,7 @@ from ssm.scenario import apply_overrides, load_toml, scenario_from_dict
 from ssm.sensor import SensorModel
 from ssm.simulation import MissionLoop
 from ssm.targets import move_table
+from tests.ssm._missions import run_to_end
 
 ROOT = Path(__file__).resolve().parents[2]
 CASE_STUDY = ROOT / "examples" / "chapter4_case_study.toml"
@@ -226,19 +227,10 @@ def team_loop(comm_range: float, planner: str = "cooperative", seed: int = 2,
     return MissionLoop(scenario_from_dict(doc), seed=seed)
 
 
-def run(loop):
-    loop.start()
-    while not loop.done:
-        trigger = loop.step()
-        if trigger and not loop.done:
-            loop.replan(trigger)
-    return loop
-
-
 def test_full_communication_every_agent_holds_the_pseudo_state_and_shares_the_plan():
     from ssm.team_loop import TeamMissionLoop
 
-    loop = run(team_loop(math.inf))
+    loop = run_to_end(team_loop(math.inf))
     assert isinstance(loop, TeamMissionLoop)
     assert loop.states.maps[0] is loop.states.maps[2] is loop.states.pseudo_maps
     assert loop.plan.info["shared"] == [False, True, True]  # computed once, same for all
@@ -262,7 +254,7 @@ def test_limited_range_states_diverge_and_the_reward_is_the_pseudo_agents():
 
 
 def test_team_mission_is_reproducible_from_its_seed():
-    a = run(team_loop(50.0, seed=7, duration=20.0))
-    b = run(team_loop(50.0, seed=7, duration=20.0))
+    a = run_to_end(team_loop(50.0, seed=7, duration=20.0))
+    b = run_to_end(team_loop(50.0, seed=7, duration=20.0))
     np.testing.assert_array_equal(a.reward_hist, b.reward_hist)
     np.testing.assert_array_equal(a.track_hist, b.track_hist)

@@ -11,6 +11,7 @@ from ssm.planners.model import PlanModel
 from ssm.planners.policies import Schedule
 from ssm.scenario import load_scenario
 from ssm.simulation import EvasiveMissionLoop, MissionLoop
+from tests.ssm._missions import run_to_end
 
 ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "examples" / "chapter6_evasive_case_study.toml"
@@ -18,14 +19,8 @@ FAST = {"planner.iterations": 300, "time.duration": 30.0, "output.figures": Fals
 
 
 def mission(planner: str, seed: int, **over):
-    loop = MissionLoop(load_scenario(CASE, {"planner.name": planner, **FAST, **over}),
-                       seed=seed)
-    loop.start()
-    while not loop.done:
-        trigger = loop.step()
-        if trigger and not loop.done:
-            loop.replan(trigger)
-    return loop
+    return run_to_end(MissionLoop(load_scenario(CASE, {"planner.name": planner, **FAST, **over}),
+                                  seed=seed))
 
 
 def test_cooperative_pursuers_keep_less_uncertainty_than_independent_ones():
