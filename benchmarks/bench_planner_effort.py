@@ -3,9 +3,10 @@
 For 16 belief states of the chapter 4 case study (benchmarks/bench_planners.py), plan at the
 default effort and at ten times the annealing iterations, then value both plans with the
 same fresh random numbers: the reactive plans with 1 500 rollouts (eq. 4.16), the hybrid
-plans with 400 sampled branchings, each re-planned (eq. 4.14). Prints the mean value of each
-and the default's shortfall. (The closed-loop comparison is
-examples/experiments/effort_ch4.toml.)
+plans with 400 sampled branchings, each re-planned with 1 000 annealing iterations, as many as
+the tenfold planner's own re-plans (eq. 4.14). Prints the mean value of each and the
+default's shortfall. (The closed-loop comparisons are examples/experiments/effort_ch4.toml
+and effort_ch4_hybrid.toml.)
 
 Usage: python benchmarks/bench_planner_effort.py [--planners reactive,hybrid] [--states 16].
 Exit status 1 if a shortfall is >= 2 %.
@@ -32,11 +33,11 @@ from ssm.planners.policies import (
 )
 
 T_START, T_END = 0.05, 0.0005
-INNER = Schedule(40, T_START, T_END)
-# planner -> effort -> annealing iterations (the hybrid's: its own, and its FSOA start's);
-# the other settings are fig4_18.toml's
+JUDGE_INNER = Schedule(1000, T_START, T_END)  # re-plans as strong as the 10x planner's
+# planner -> effort -> annealing iterations (the hybrid's: its own, its FSOA start's and its
+# branch re-plans'); the other settings are fig4_18.toml's
 EFFORTS = {"reactive": {"1x": (150,), "10x": (1500,)},
-           "hybrid": {"1x": (60, 1500), "10x": (600, 15000)}}
+           "hybrid": {"1x": (240, 3000, 100), "10x": (2400, 30000, 1000)}}
 
 
 def make(planner: str, iterations: tuple[int, ...], seed: int):
@@ -44,7 +45,8 @@ def make(planner: str, iterations: tuple[int, ...], seed: int):
     schedule = Schedule(iterations[0], T_START, T_END)
     if planner == "reactive":
         return ReactivePlanner(schedule, 0.05, rng, 16)
-    return HybridPlanner(schedule, 0.05, rng, 1, (8,), INNER, start_iterations=iterations[1])
+    inner = Schedule(iterations[2], T_START, T_END)
+    return HybridPlanner(schedule, 0.05, rng, 1, (8,), inner, start_iterations=iterations[1])
 
 
 def fresh_value(planner: str, model: PlanModel, seq: np.ndarray, seed: int) -> float:
@@ -56,7 +58,7 @@ def fresh_value(planner: str, model: PlanModel, seq: np.ndarray, seed: int) -> f
                        np.zeros(model.H + 1, dtype=np.int64), 0)
     kernels.seed(seed)  # the re-plans' annealing draws
     uniforms = rng.random((400, model.H * (model.n_known + 1) + 1))
-    return hybrid_value(model, seq, root, 0, 1, (400,), INNER, rng, uniforms)
+    return hybrid_value(model, seq, root, 0, 1, (400,), JUDGE_INNER, rng, uniforms, True, {})
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -31,8 +31,8 @@ CASE_STUDY = ROOT / "examples" / "chapter4_case_study.toml"
 SETTINGS = {
     "fsoa": {"iterations": 150},
     "reactive": {"iterations": 150, "samples": 16},
-    "hybrid": {"iterations": 60, "branch_levels": 1, "branch_samples": [8],
-               "inner_iterations": 40, "start_iterations": 1500, "estimator": "difference"},
+    "hybrid": {"iterations": 240, "branch_levels": 1, "branch_samples": [8],
+               "inner_iterations": 100, "start_iterations": 3000, "estimator": "difference"},
 }
 TARGETS_S = {"fsoa": 0.001, "reactive": 0.022, "hybrid": 0.57}
 

@@ -157,6 +157,12 @@ class BranchState:
         return BranchState(self.x, self.y, self.u, self.covered.copy(), self.anchor.copy(),
                            self.alive.copy(), self.found.copy(), self.n_found)
 
+    def key(self) -> tuple:
+        """Everything the FSOA value from this state depends on (with the model), exactly."""
+        return (self.x, self.y, self.u, self.n_found, self.covered.tobytes(),
+                self.anchor.tobytes(), self.alive.tobytes(),
+                self.found[:self.n_found].tobytes())
+
 
 class HybridPlanner(AnnealingPlanner):
     """Algorithm 3: up to K levels of branching, m(k) sampled branching events per level
@@ -167,7 +173,7 @@ class HybridPlanner(AnnealingPlanner):
 
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
                  levels: int, samples: tuple[int, ...], inner: Schedule,
-                 estimator: str = "difference", start_iterations: int = 1500) -> None:
+                 estimator: str = "difference", start_iterations: int = 3000) -> None:
         super().__init__(schedule, loss_threshold, rng)
         self.levels = levels
         self.branch_samples = samples
@@ -185,9 +191,11 @@ class HybridPlanner(AnnealingPlanner):
         draws = model.H * (model.n_known + 1) + 1
         fixed = self.rng.random((self.branch_samples[0], draws))  # common random numbers
 
+        replans: dict = {}  # per plan: the model is fixed within one search
+
         def objective(seq: np.ndarray) -> float:
             return hybrid_value(model, seq, root, 0, self.levels, self.branch_samples,
-                                self.inner, self.rng, fixed, self.control_variate)
+                                self.inner, self.rng, fixed, self.control_variate, replans)
 
         return anneal_python(objective, seq0, model.n_cand, self.schedule, self.rng)
 
@@ -202,7 +210,7 @@ def _control_variate(estimator: str) -> bool:
 def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: int,
                  levels: int, samples: tuple[int, ...], inner: Schedule,
                  rng: np.random.Generator, uniforms: np.ndarray | None = None,
-                 control_variate: bool = True) -> float:
+                 control_variate: bool = True, replans: dict | None = None) -> float:
     """V_i of eq. 4.14 for base trajectory ``seq`` from ``state`` (per step): the mean over
     m(level) sampled first branching events x of delta_x V_h + (1 - delta_x) V_i(chi_x^o),
     where chi_x^o is re-planned in the branch (the best FSOA after the last level).
@@ -215,7 +223,13 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
     every estimate: each re-plan starts from chi_x^r and keeps the best it sees). With
     K >= 2 the inner annealing keeps the best of noisy estimates, which biases both upward,
     the direct one more. ``control_variate=False`` is the direct mean of the sampled
-    decompositions."""
+    decompositions.
+
+    ``replans`` (a dict kept over one plan's search) remembers the best re-planned value of
+    every branch state met at the last level: with common random numbers the first event of
+    most mutated trajectories lies before the mutation, so the same branch state recurs (97 %
+    of the re-plans of a default plan) and its re-plan is not annealed again; the value kept
+    is the best seen from any start, so it is still >= V_f(chi_x^r) (docs/decisions.md D23d)."""
     H, u0 = model.H, state.u
     seq = np.ascontiguousarray(seq, dtype=np.int64)
     cap = 2 * len(seq) + 2 * H + 8
@@ -242,16 +256,17 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
         rest = rest[rest >= 0][:CAPACITY]
         if len(rest) == 0:
             rest = np.array([int(np.argmin(np.hypot(model.cand_x - px, model.cand_y - py)))])
+        v_rest = fsoa_value_from(model, b, rest)  # V_f(chi_x^r, s_x)
         if level + 1 >= levels:
-            cont = _best_fsoa(model, b, rest, inner)
+            cont = _replanned_value(model, b, rest, v_rest, inner, replans)
         else:
             def deeper(s: np.ndarray, b=b) -> float:
                 return hybrid_value(model, s, b, level + 1, levels, samples, inner, rng,
-                                    None, control_variate)
+                                    None, control_variate, replans)
 
             _, cont = anneal_python(deeper, rest, model.n_cand, inner, rng)
         if control_variate:  # gain >= 0: the re-plan's value is the best it saw from rest
-            total += (cont - fsoa_value_from(model, b, rest)) * (H - t_x) / (H - u0)
+            total += (cont - v_rest) * (H - t_x) / (H - u0)
         else:
             total += (hind + cont * (H - t_x)) / (H - u0)
     mean = total / n_samples
@@ -266,6 +281,20 @@ def fsoa_value_from(model: PlanModel, b: BranchState, seq: np.ndarray) -> float:
         model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu, b.covered,
         model.bstar, model.cumb, model.ti, model.tj, b.anchor, b.alive, b.found, b.n_found,
         np.zeros((1, 1))))
+
+
+def _replanned_value(model: PlanModel, b: BranchState, rest: np.ndarray, v_rest: float,
+                     inner: Schedule, replans: dict | None) -> float:
+    """max over chi of V_f(chi, s_x), annealed from chi^r once per branch state (``replans``);
+    a recurring state keeps the best of its first re-plan and of its new chi^r."""
+    if replans is None:
+        return _best_fsoa(model, b, rest, inner)
+    key = b.key()
+    best = replans.get(key)
+    best = (_best_fsoa(model, b, rest, inner) if best is None
+            else max(best, v_rest))
+    replans[key] = best
+    return best
 
 
 def _best_fsoa(model: PlanModel, b: BranchState, seq0: np.ndarray, inner: Schedule) -> float:

@@ -223,6 +223,51 @@ def test_hybrid_decomposition_without_replanning_is_exactly_fsoa():
         v_f, abs=1e-12)
 
 
+def test_hybrid_replans_are_reused_per_branch_state(monkeypatch):
+    """The per-plan memo of re-planned values (D23d): a branch state met again is not
+    re-annealed; its kept value is the best of the stored one and V_f(chi_x^r), so with
+    every stored value set below V_f(chi_x^r) the difference estimator returns V_f(chi)
+    exactly, and every estimate stays >= V_f (Theorem 4.5) for other trajectories too."""
+    from ssm.planners import policies
+
+    model, seq = states_with_known_targets(1)[0]
+    v_f = model.value(seq, FSOA)
+    rng = np.random.default_rng(11)
+    inner = Schedule(20, 0.05, 0.0005)
+    u = rng.random((6, model.H * (model.n_known + 1) + 1))
+    replans: dict = {}
+    first = hybrid_value(model, seq, _root(model), 0, 1, (6,), inner, rng, u, True, replans)
+    assert first >= v_f - 1e-12 and 1 <= len(replans) <= 6
+
+    def no_annealing(*args):
+        raise AssertionError("a recurring branch state was annealed again")
+
+    monkeypatch.setattr(policies, "_best_fsoa", no_annealing)
+    again = hybrid_value(model, seq, _root(model), 0, 1, (6,), inner, rng, u, True, replans)
+    assert again == first and len(replans) <= 6
+    low = dict.fromkeys(replans, -1e9)
+    assert hybrid_value(model, seq, _root(model), 0, 1, (6,), inner, rng, u, True,
+                        low) == pytest.approx(v_f, abs=1e-12)
+    monkeypatch.undo()
+    for _ in range(20):  # other trajectories, the memo shared as in one plan's search
+        other = random_sequence(model, rng)
+        v = hybrid_value(model, other, _root(model), 0, 1, (6,), inner, rng, u, True, replans)
+        assert v >= model.value(other, FSOA) - 1e-12
+
+
+def test_branch_state_key_is_exact():
+    model, _ = states_with_known_targets(1)[0]
+    root = _root(model)
+    assert root.copy().key() == root.key()
+    changed = root.copy()
+    changed.covered[np.flatnonzero(~changed.covered.astype(bool))[0]] = True
+    moved = root.copy()
+    moved.x += 1e-9
+    later = root.copy()
+    later.u += 1
+    assert len({root.key(), changed.key(), moved.key(), later.key()}) == 4
+
+
 def test_hybrid_settings_reach_the_planner():
     doc = apply_overrides(load_toml(CASE_STUDY), {
         "planner.name": "hybrid", "planner.estimator": "direct",
@@ -231,7 +276,7 @@ def test_hybrid_settings_reach_the_planner():
     assert (planner.control_variate, planner.start_iterations) == (False, 7)
     default = make_planner(scenario_from_dict(apply_overrides(
         load_toml(CASE_STUDY), {"planner.name": "hybrid"})), None, np.random.default_rng(0))
-    assert (default.control_variate, default.start_iterations) == (True, 1500)
+    assert (default.control_variate, default.start_iterations) == (True, 3000)
 
 
 # ---------------------------------------------------------------------- Fig. 4.19
