@@ -221,7 +221,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         "dynamic",
         "dynamic guaranteed search (section 5.5): annealing on the occupancy-map objective",
         _dynamic,
-        {"iterations": Field(integer(1, 10_000_000), 3000, "annealing iterations per plan"),
+        {"iterations": Field(integer(1, 10_000_000), 30000, "annealing iterations per plan"),
          "t_start": Field(_POS, 5.0, "initial annealing temperature (uncertainty, cells)"),
          "t_end": Field(_POS, 0.05, "final annealing temperature (cells)")},
         _check_temperatures,

@@ -8,28 +8,30 @@ value of a base trajectory chi is
 
     V(chi) = -(dT / T) * sum_{s=1..H} sum_lam E_lam(t_i + s)
 
-computed with the bit-packed occupancy evaluation of :class:`ssm.occupancy.PackedLayout`.
+computed, with the annealing around it, by the compiled kernels of
+:mod:`ssm.planners.evasive_kernels` (occupancy maps as rows of 64-bit words).
 
 Shared with chapter 4 (nothing copied): the candidates -- the search cells C_s of
 :class:`~ssm.planners.model.PlanModel` (there are no monitoring cells: an evader is never
 "known" in the chapter 4 sense) --, the first trajectory (:meth:`PlanModel.nearest_tour`, and
 what is left of the previous plan), the add/prune/swap/null mutations of section 4.4.2 and the
-annealing loop itself (:func:`ssm.planners.policies.anneal_python`).
+joint mutation of section 6.2.4, the vehicle kinematics and the temperature schedule and
+acceptance test of Algorithm 5 (:mod:`ssm.planners.kernels`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
-from ssm.occupancy import OccupancyMaps, packed_layout
-from ssm.planners import kernels
+from ssm.occupancy import OccupancyMaps
+from ssm.planners import evasive_kernels, kernels
 from ssm.planners.base import Plan, PlanningState
-from ssm.planners.model import PlanModel
-from ssm.planners.policies import CAPACITY, Schedule, _remaining, anneal_python
+from ssm.planners.model import PlanModel, pack
+from ssm.planners.policies import CAPACITY, Schedule, _remaining
 from ssm.vehicle import WaypointPath
 
 
@@ -43,25 +45,6 @@ class EvasivePlanningState(PlanningState):
     step: int = 0
 
 
-@njit(cache=True)
-def path_cells(seq, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
-    """The vehicle's cell at steps 1..H flying straight from (x0, y0) through the candidate
-    centres ``seq[:n]`` at ``step`` metres per step and holding at the last one (the
-    kinematic vehicle of section 3.2.1, like :func:`ssm.occupancy.planned_cells`)."""
-    vx = np.empty(n)
-    vy = np.empty(n)
-    for s in range(n):
-        vx[s] = cand_x[seq[s]]
-        vy[s] = cand_y[seq[s]]
-    out = np.empty(H, dtype=np.int64)
-    px, py, seg = x0, y0, 0
-    for u in range(H):
-        px, py, seg = kernels._advance(px, py, seg, vx, vy, n, step)
-        i, j = kernels._cell(px, py, h, nx, ny)
-        out[u] = j * nx + i
-    return out
-
-
 class DynamicPlanner:
     """Section 5.5 on the shared annealing (one pursuer)."""
 
@@ -71,7 +54,6 @@ class DynamicPlanner:
         self.schedule = schedule
         self.rng = rng
         self._previous: tuple[float, PlanModel, np.ndarray] | None = None
-        self.evaluations = 0  # objective evaluations of the last plan (cache misses)
 
     def plan(self, state: PlanningState) -> Plan:
         if state.n_agents != 1:
@@ -89,22 +71,20 @@ class DynamicPlanner:
                 starts.append(rest)
         starts = [np.ascontiguousarray(s[:CAPACITY], dtype=np.int64) for s in starts]
         seq0 = max(starts, key=objective)
-        seq, value = anneal_python(objective, seq0, model.n_cand, self.schedule, self.rng)
+        (seq,), value = objective.anneal([seq0], self.schedule)
         seq = within_horizon(model, seq)  # vertices past the horizon do not count
-        self.evaluations = objective.misses
         self._previous = (state.time, model, seq)
         pts, _, _ = model.vertices(seq)
         points = np.vstack([[model.x0, model.y0], pts])
         info: dict[str, Any] = {
             "cells": [[int(model.cand_cell[c]) for c in seq]],
             "planner": self.name,
-            "evaluations": objective.misses,
         }
         return Plan((WaypointPath(points, state.speed),), float(value), info)
 
     @staticmethod
-    def objective(model: PlanModel, maps: OccupancyMaps, t0: int) -> _Objective:
-        return _Objective(model, maps, t0)
+    def objective(model: PlanModel, maps: OccupancyMaps, t0: int) -> DynamicObjective:
+        return DynamicObjective(model, maps, t0)
 
 
 def within_horizon(model: PlanModel, seq: np.ndarray) -> np.ndarray:
@@ -116,39 +96,40 @@ def within_horizon(model: PlanModel, seq: np.ndarray) -> np.ndarray:
     return seq[: int(reached.sum()) + 1]
 
 
-class _Objective:
-    """V(chi) of section 5.3.1 along the vehicle cells of a candidate sequence, memoised on
-    those cells (null and no-op mutations, and sequences that differ only past the horizon,
-    cost a dictionary look-up)."""
+class DynamicObjective:
+    """V(chi) of section 5.3.1 (eq. 5.2) of the plans of ``model``'s agents from the
+    occupancy maps ``maps`` at step ``t0``, on the compiled kernels of
+    :mod:`ssm.planners.evasive_kernels`: a plan is one candidate sequence (one pursuer) or a
+    list of them, one per pursuer (the union footprint clears the maps)."""
 
     def __init__(self, model: PlanModel, maps: OccupancyMaps, t0: int) -> None:
-        self.layout = packed_layout(maps.model, maps.n_targets)
-        self.state = self.layout.pack(maps)
-        self.model, self.t0 = model, int(t0)
-        self.scale = -1.0 / model.H  # -(dT / T)
-        self.cache: dict[bytes, float] = {}
-        self.misses = 0
+        grid = maps.model.grid
+        self.model, self.t0, self.tx = model, int(t0), int(maps.model.tx)
+        self.rows = evasive_kernels.pack_rows(maps.maps, grid.nx, grid.ny)
+        self.evaluations = 0  # of eq. 5.2 by the last annealing run (the rest: memo hits)
 
-    def cells(self, seq: np.ndarray) -> np.ndarray:
+    def _args(self) -> tuple:
         m = self.model
-        seq = np.ascontiguousarray(seq, dtype=np.int64)
-        return path_cells(seq, len(seq), m.cand_x, m.cand_y, m.x0, m.y0, m.H, m.step, m.h,
-                          m.nx, m.ny)
+        return (m.cand_x, m.cand_y, m.xs, m.ys, m.H, m.step, m.h, m.nx, m.ny, m.k, self.rows,
+                self.t0, self.tx)
 
-    def __call__(self, seq: np.ndarray) -> float:
-        cells = self.cells(seq)
-        key = cells.tobytes()
-        v = self.cache.get(key)
-        if v is None:
-            lay = self.layout
-            clear, seen = lay.clear, lay.seen
-            masks = [(clear[c], seen[c]) for c in cells.tolist()]
-            e, _ = lay.trajectory(self.state, masks, self.t0)
-            v = self.scale * float(e.sum())
-            self.cache[key] = v
-            self.misses += 1
-        return v
+    def __call__(self, plan: np.ndarray | Sequence[np.ndarray]) -> float:
+        seqs = [plan] if isinstance(plan, np.ndarray) else list(plan)
+        if len(seqs) != self.model.n_agents:
+            raise ValueError(f"{len(seqs)} sequences for {self.model.n_agents} pursuers")
+        packed, n = pack(seqs)
+        return float(evasive_kernels.dynamic_value(packed, n, *self._args()))
 
+    def anneal(self, seqs0: Sequence[np.ndarray], schedule: Schedule
+               ) -> tuple[list[np.ndarray], float]:
+        """Algorithm 5 from ``seqs0`` (one sequence per pursuer), compiled; the draws come
+        from numba's generator (:func:`ssm.planners.kernels.seed`). Returns the best plan seen
+        and its value."""
+        packed, n = pack([s[:CAPACITY] for s in seqs0], CAPACITY)
+        best, n_best, value, self.evaluations = evasive_kernels.anneal_dynamic(
+            packed, n, CAPACITY, schedule.iterations, schedule.t_start, schedule.t_end,
+            *self._args())
+        return [best[a, : n_best[a]].copy() for a in range(len(n_best))], float(value)
 
 
 class JointDynamicPlanner:
@@ -173,7 +154,6 @@ class JointDynamicPlanner:
 
     def plan(self, state: PlanningState) -> Plan:
         from ssm.planners.cooperative import state_seed
-        from ssm.planners.policies import anneal_joint_python
 
         maps = getattr(state, "maps", None)
         if maps is None:
@@ -182,17 +162,17 @@ class JointDynamicPlanner:
         model = PlanModel.from_state(state, 0.0, agents=agents)
         rng = np.random.default_rng(state_seed(state, self.salt))
         kernels.seed(int(rng.integers(2**31 - 1)))
-        objective = _JointObjective(model, maps, getattr(state, "step", 0))
+        step = getattr(state, "step", 0)
+        objective = DynamicObjective(model, maps, step)
         alone = []
         for a in agents:  # each pursuer's own best route, as if it were alone
             solo = model.for_agent(a)
-            one = DynamicPlanner.objective(solo, maps, getattr(state, "step", 0))
-            seq, _ = anneal_python(one, solo.nearest_tour()[:CAPACITY], model.n_cand,
-                                   self.schedule, rng)
+            (seq,), _ = DynamicObjective(solo, maps, step).anneal([solo.nearest_tour()],
+                                                                  self.schedule)
             alone.append(seq)
         tours = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]
         start = max((tours, alone), key=objective)
-        seqs, value = anneal_joint_python(objective, start, model.n_cand, self.schedule, rng)
+        seqs, value = objective.anneal(start, self.schedule)
         paths, cells = [], []
         for a, seq in enumerate(seqs):
             solo = model.for_agent(a)
@@ -201,29 +181,5 @@ class JointDynamicPlanner:
             paths.append(WaypointPath(np.vstack([[solo.x0, solo.y0], pts]), state.speed))
             cells.append([int(model.cand_cell[c]) for c in seq])
         info: dict[str, Any] = {"cells": cells, "planner": self.name,
-                                "evaluations": objective.misses,
                                 "independent_value": objective(alone)}
         return Plan(tuple(paths), float(value), info)
-
-
-class _JointObjective(_Objective):
-    """V of eq. 5.2 for a joint plan: every pursuer's cells per step, one union footprint."""
-
-    def joint_cells(self, seqs: list[np.ndarray]) -> np.ndarray:
-        m = self.model
-        return np.column_stack([
-            path_cells(np.ascontiguousarray(s, dtype=np.int64), len(s), m.cand_x, m.cand_y,
-                       float(m.xs[a]), float(m.ys[a]), m.H, m.step, m.h, m.nx, m.ny)
-            for a, s in enumerate(seqs)])
-
-    def __call__(self, seqs: list[np.ndarray]) -> float:
-        cells = self.joint_cells(seqs)
-        key = cells.tobytes()
-        v = self.cache.get(key)
-        if v is None:
-            masks = self.layout.step_masks(cells)
-            e, _ = self.layout.trajectory(self.state, masks, self.t0)
-            v = self.scale * float(e.sum())
-            self.cache[key] = v
-            self.misses += 1
-        return v

@@ -24,9 +24,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.typed import Dict
 
 SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
+
+# Memo keys: two independent 64-bit hashes (FNV-1a and a multiply-xorshift mix) of a sequence
+# of integers; a memo hit needs both to agree.
+HASH0 = (np.uint64(0xCBF29CE484222325), np.uint64(0x9E3779B97F4A7C15))
+_FNV = np.uint64(0x100000001B3)
+_GOLD = np.uint64(0x9E3779B97F4A7C15)
+_MIX = np.uint64(0xBF58476D1CE4E5B9)
+_S29 = np.uint64(29)
+MEMO_SIZE = 1 << 20  # most values one memo keeps (16 MB)
 
 
 @njit(cache=True)
@@ -646,8 +656,7 @@ def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, 
     n_cand = cand_x.shape[0]
     cur = np.empty((m, cap), dtype=np.int64)
     n_cur = n0.copy()
-    for a in range(m):
-        cur[a, :n0[a]] = seqs0[a, :n0[a]]
+    copy_plan(cur, n_cur, seqs0, n0)
     v_cur = evaluate_joint(mode, cur, n_cur, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h,
                            nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t,
                            n_found, uniforms)
@@ -656,27 +665,99 @@ def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, 
     v_best = v_cur
     trial = np.empty((m, cap), dtype=np.int64)
     n_trial = np.empty(m, dtype=np.int64)
-    ratio = t_end / t_start
+    memo = new_memo(iterations + 1)  # the value is deterministic (common random numbers)
+    store(memo, plan_key(cur, n_cur), v_cur)
     for it in range(iterations):
-        temp = t_start * ratio ** (it / max(iterations - 1, 1))
-        for a in range(m):
-            trial[a, :n_cur[a]] = cur[a, :n_cur[a]]
-            n_trial[a] = n_cur[a]
+        copy_plan(trial, n_trial, cur, n_cur)
         mutate_joint(trial, n_trial, cap, n_cand)
-        v = evaluate_joint(mode, trial, n_trial, cand_x, cand_y, cand_kind, x0, y0, u0, H, step,
-                           h, nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, alive,
-                           found_t, n_found, uniforms)
-        if v >= v_cur or np.random.random() <= math.exp(-(v_cur - v) / (k_b * temp)):
-            for a in range(m):
-                cur[a, :n_trial[a]] = trial[a, :n_trial[a]]
-                n_cur[a] = n_trial[a]
+        key = plan_key(trial, n_trial)
+        v, found = recall(memo, key)
+        if not found:
+            v = evaluate_joint(mode, trial, n_trial, cand_x, cand_y, cand_kind, x0, y0, u0, H,
+                               step, h, nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor,
+                               alive, found_t, n_found, uniforms)
+            store(memo, key, v)
+        if accept(v, v_cur, k_b, temperature(t_start, t_end, it, iterations)):
+            copy_plan(cur, n_cur, trial, n_trial)
             v_cur = v
             if v > v_best:
-                for a in range(m):
-                    best[a, :n_trial[a]] = trial[a, :n_trial[a]]
-                    n_best[a] = n_trial[a]
+                copy_plan(best, n_best, trial, n_trial)
                 v_best = v
     return best, n_best, v_best
+
+
+@njit(cache=True)
+def mix(a, b, value):
+    """The memo key ``(a, b)`` extended by one integer."""
+    v = np.uint64(value)
+    a = (a ^ v) * _FNV
+    b = (b ^ (v + _GOLD)) * _MIX
+    return a, b ^ (b >> _S29)
+
+
+@njit(cache=True)
+def plan_key(seqs, n):
+    """The memo key of a whole joint plan ``seqs[a, :n[a]]``."""
+    a, b = HASH0
+    for g in range(n.shape[0]):
+        for s in range(n[g]):
+            a, b = mix(a, b, seqs[g, s] + 1)
+        a, b = mix(a, b, 0)
+    return a, b
+
+
+@njit(cache=True)
+def new_memo(size):
+    """An empty memo of values by key, holding at most ``min(size, MEMO_SIZE)``."""
+    size = min(size, MEMO_SIZE)
+    return (Dict.empty(key_type=types.uint64, value_type=types.int64),
+            np.empty(size, dtype=np.uint64), np.empty(size))
+
+
+@njit(cache=True)
+def recall(memo, key):
+    """(value, True) if ``key`` is in the memo, else (0.0, False)."""
+    index, second, values = memo
+    a, b = key
+    slot = index[a] if a in index else -1  # noqa: SIM401 -- get() is Optional in numba
+    if slot >= 0 and second[slot] == b:
+        return values[slot], True
+    return 0.0, False
+
+
+@njit(cache=True)
+def store(memo, key, v):
+    """Keep v under ``key`` unless its first hash is taken (by a different second one: then
+    nothing is kept) or the memo is full."""
+    index, second, values = memo
+    a, b = key
+    if a not in index and len(index) < second.shape[0]:
+        slot = len(index)
+        index[a] = slot
+        second[slot] = b
+        values[slot] = v
+
+
+@njit(cache=True)
+def copy_plan(dst, n_dst, src, n_src):
+    """Copy the joint plan ``src[a, :n_src[a]]`` into ``dst`` and ``n_dst``."""
+    for a in range(n_src.shape[0]):
+        dst[a, :n_src[a]] = src[a, :n_src[a]]
+        n_dst[a] = n_src[a]
+
+
+@njit(cache=True)
+def temperature(t_start, t_end, it, iterations):
+    """The geometric schedule of Algorithm 5: t_start at the first iteration, t_end at the
+    last."""
+    return t_start * (t_end / t_start) ** (it / max(iterations - 1, 1))
+
+
+@njit(cache=True)
+def accept(v, v_cur, k_b, temp):
+    """Algorithm 5's acceptance test (maximising): always uphill, else with probability
+    exp(-(v_cur - v) / (k_B T))."""
+    return v >= v_cur or np.random.random() <= math.exp(-(v_cur - v) / (k_b * temp))
 
 
 @njit(cache=True)

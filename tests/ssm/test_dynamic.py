@@ -15,7 +15,8 @@ from ssm.occupancy import (
     uncertainty_trajectory,
 )
 from ssm.planners import PLANNERS
-from ssm.planners.dynamic import DynamicPlanner, EvasivePlanningState, path_cells
+from ssm.planners.dynamic import DynamicPlanner, EvasivePlanningState
+from ssm.planners.evasive_kernels import joint_cells
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import Schedule
 from ssm.scenario import load_scenario
@@ -58,8 +59,9 @@ def test_path_cells_match_the_kinematic_sampling():
     rng = np.random.default_rng(5)
     for _ in range(20):
         seq = rng.integers(model.n_cand, size=rng.integers(1, 9)).astype(np.int64)
-        cells = path_cells(seq, len(seq), model.cand_x, model.cand_y, model.x0, model.y0,
-                           model.H, model.step, model.h, model.nx, model.ny)
+        cells = joint_cells(seq[None, :], np.array([len(seq)]), model.cand_x, model.cand_y,
+                            model.xs, model.ys, model.H, model.step, model.h, model.nx,
+                            model.ny)[:, 0]
         pts, _, _ = model.vertices(seq)
         path = WaypointPath(np.vstack([[model.x0, model.y0], pts]), 20.0)
         assert (cells == planned_cells(GRID, [path], 0.2, model.H)[:, 0]).all()

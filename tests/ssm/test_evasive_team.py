@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ssm.planners.dynamic import DynamicPlanner, JointDynamicPlanner, _JointObjective
+from ssm.planners.dynamic import DynamicObjective, DynamicPlanner, JointDynamicPlanner
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import Schedule
 from ssm.scenario import load_scenario
@@ -51,7 +51,7 @@ def test_joint_objective_of_identical_routes_is_the_single_pursuers():
     state = loop.planning_state("test")  # at t = 0, both at the same start
     model = PlanModel.from_state(state, 0.0, agents=(0, 1))
     seq = model.for_agent(0).nearest_tour()
-    joint = _JointObjective(model, state.maps, state.step)
+    joint = DynamicObjective(model, state.maps, state.step)
     single = DynamicPlanner.objective(model.for_agent(0), state.maps, state.step)
     assert np.allclose(state.positions[0], state.positions[1])
     assert joint([seq, seq]) == single(seq)

@@ -16,6 +16,7 @@ from ssm.occupancy import (
     planned_cells,
     uncertainty_trajectory,
 )
+from ssm.planners import evasive_kernels
 from ssm.sensor import NOT_SEEN
 from ssm.vehicle import KinematicVehicle, WaypointPath
 
@@ -195,6 +196,34 @@ def test_packed_trajectory_matches_set_based_prediction(nx, ny, k, tx, m, seed, 
         loop_maps = OccupancyMaps(model, maps)
         assert list(uncertainty_trajectory(loop_maps, pursuer, t0, detect=detect)) == want
         assert np.array_equal(loop_maps.maps, maps)  # pure
+
+
+@pytest.mark.parametrize(
+    ("nx", "ny", "k", "tx", "m", "seed"),
+    [(20, 20, 2, 8, 1, 0), (9, 13, 1, 2, 2, 1), (6, 6, 0, 1, 3, 3),
+     (64, 5, 2, 1, 1, 4), (70, 6, 1, 2, 2, 5), (130, 3, 1, 3, 3, 6)],  # 1, 2 and 3 words a row
+)
+def test_compiled_eq_5_2_matches_set_based_prediction(nx, ny, k, tx, m, seed):
+    """The planner's compiled kernel (rows of 64-bit words) against the Python sets."""
+    rng = np.random.default_rng(seed)
+    grid = Grid(nx, ny, 4.0, k)
+    n = 4
+    maps = rng.random((n, grid.n_cells)) < rng.choice([0.01, 0.1, 0.5], size=(n, 1))
+    maps[np.arange(n), rng.integers(0, grid.n_cells, n)] = True
+    rows = evasive_kernels.pack_rows(maps, nx, ny)
+    before = rows.copy()
+    bits = np.unpackbits(rows.view(np.uint8), axis=2, bitorder="little")
+    assert np.array_equal(bits[:, :, :nx].reshape(n, -1), maps)
+    assert not bits[:, :, nx:].any()
+    out = np.empty(60, dtype=np.int64)
+    for _trial in range(6):
+        pursuer = random_walk(rng, nx, ny, 60, m)
+        t0 = int(rng.integers(0, 3 * tx))
+        evasive_kernels.uncertainty_steps(rows, pursuer, t0, tx, nx, k, out)
+        sets = [set(np.flatnonzero(row).tolist()) for row in maps]
+        want, _ = ref_trajectory(nx, ny, k, tx, t0, sets, pursuer, True)
+        assert list(out) == want
+    assert np.array_equal(rows, before)  # pure
 
 
 def test_masks_of_cell_sets_equal_footprint_masks():

@@ -1,0 +1,281 @@
+"""Compiled kernels of the dynamic guaranteed search (section 5.5, and its joint form of
+section 6.3): eq. 5.2's deterministic occupancy evolution along a candidate path, its value
+and simulated annealing over it (numba).
+
+The occupancy maps are held as rows of 64-bit words, ``rows[lam, j, q]`` bit ``b`` being cell
+``(i, j)`` with ``i = 64 q + b`` (cells ``c = j nx + i`` as in :mod:`ssm.grid`). A footprint
+Delta, the (2k+1)^2 block of :meth:`ssm.grid.Grid.footprint`, touches 2k+1 rows and a spread
+(eq. 3.10) is a shift-and-or of every row, so a step costs a few word operations per target,
+against whole-map operations in :class:`ssm.occupancy.PackedLayout` (which the evader and the
+fixed pattern keep using; the tests hold both to the set-based computation).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ssm.planners import kernels
+
+_ONE = np.uint64(1)
+_ZERO = np.uint64(0)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+_M1 = np.uint64(0x5555555555555555)
+_M2 = np.uint64(0x3333333333333333)
+_M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+_H01 = np.uint64(0x0101010101010101)
+_S1 = np.uint64(1)
+_S2 = np.uint64(2)
+_S4 = np.uint64(4)
+_S56 = np.uint64(56)
+_S63 = np.uint64(63)
+
+
+def pack_rows(maps: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """Boolean maps (n_targets, nx * ny) as row words (n_targets, ny, ceil(nx / 64))."""
+    maps = np.asarray(maps, dtype=bool)
+    n = maps.shape[0]
+    nw = (nx + 63) // 64
+    padded = np.zeros((n, ny, nw * 64), dtype=bool)
+    padded[:, :, :nx] = maps.reshape(n, ny, nx)
+    words = np.packbits(padded, axis=2, bitorder="little").view("<u8")
+    return np.ascontiguousarray(words.astype(np.uint64))
+
+
+@njit(cache=True)
+def _popcount(x):
+    x = x - ((x >> _S1) & _M1)
+    x = (x & _M2) + ((x >> _S2) & _M2)
+    x = (x + (x >> _S4)) & _M4
+    return np.int64((x * _H01) >> _S56)
+
+
+@njit(cache=True)
+def _span(lo, hi, q):
+    """The bits of columns lo..hi (inclusive) that fall in word q."""
+    a = max(lo - 64 * q, 0)
+    b = min(hi - 64 * q, 63)
+    if a > b:
+        return _ZERO
+    width = b - a + 1
+    bits = _ALL if width == 64 else (_ONE << np.uint64(width)) - _ONE
+    return bits << np.uint64(a)
+
+
+@njit(cache=True)
+def _spread(m, tmp, valid):
+    """One N1 dilation of one map (eq. 3.10) in place; returns its new size."""
+    ny, nw = m.shape
+    count = 0
+    for j in range(ny):
+        for q in range(nw):
+            w = m[j, q]
+            v = w | (w << _S1) | (w >> _S1)
+            if q > 0:
+                v |= m[j, q - 1] >> _S63
+            if q + 1 < nw:
+                v |= m[j, q + 1] << _S63
+            if j > 0:
+                v |= m[j - 1, q]
+            if j + 1 < ny:
+                v |= m[j + 1, q]
+            tmp[j, q] = v & valid[q]
+    for j in range(ny):
+        for q in range(nw):
+            m[j, q] = tmp[j, q]
+            count += _popcount(tmp[j, q])
+    return count
+
+
+def uncertainty_steps(rows0, cells, t0, tx, nx, k, out):
+    """sum_lam E_lam at the steps t0+1 .. t0+H along the pursuers' cells ``cells`` (H, m), into
+    ``out`` (H,): the deterministic evolution of Theorem 5.4's proof, as
+    :meth:`ssm.occupancy.PackedLayout.trajectory` with ``detect=True`` -- spread at t = i T_x
+    (eq. 3.10), clear the union footprint (eq. 3.11), and a map that would lose all its
+    cells is the foresight evader found: it keeps its cells, which all lie inside Delta."""
+    _steps(rows0, cells, t0, tx, nx, k, out, _workspace(rows0, cells.shape[1], k))
+
+
+@njit(cache=True)
+def _workspace(rows0, m, k):
+    """Scratch arrays of :func:`_steps`, allocated once per annealing run."""
+    n, ny, nw = rows0.shape
+    size = m * (2 * k + 1) * nw
+    return (np.empty_like(rows0), np.empty((ny, nw), dtype=np.uint64),
+            np.empty(n, dtype=np.int64), np.empty(size, dtype=np.uint64),
+            np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64),
+            np.empty((m, nw), dtype=np.uint64), np.empty((m, 2), dtype=np.int64))
+
+
+@njit(cache=True)
+def _steps(rows0, cells, t0, tx, nx, k, out, ws):
+    maps, tmp, count, taken, where_j, where_q, spans, rows = ws
+    n, ny, nw = rows0.shape
+    H, m = cells.shape
+    valid = np.empty(nw, dtype=np.uint64)
+    for q in range(nw):
+        valid[q] = _span(0, nx - 1, q)
+    for lam in range(n):
+        c = 0
+        for j in range(ny):
+            for q in range(nw):
+                maps[lam, j, q] = rows0[lam, j, q]
+                c += _popcount(rows0[lam, j, q])
+        count[lam] = c
+    for u in range(H):
+        t = t0 + u + 1
+        for a in range(m):  # the footprint of pursuer a: rows[a], columns in spans[a]
+            ci = cells[u, a] % nx
+            cj = cells[u, a] // nx
+            rows[a, 0] = max(cj - k, 0)
+            rows[a, 1] = min(cj + k, ny - 1)
+            for q in range(nw):
+                spans[a, q] = _span(ci - k, ci + k, q)
+        total = 0
+        for lam in range(n):
+            if t % tx == 0:
+                count[lam] = _spread(maps[lam], tmp, valid)
+            removed = 0
+            nt = 0  # words taken away from the map, to give back if it was pushed to clear
+            for a in range(m):
+                for j in range(rows[a, 0], rows[a, 1] + 1):
+                    for q in range(nw):
+                        bits = maps[lam, j, q] & spans[a, q]
+                        if bits != _ZERO:
+                            maps[lam, j, q] &= ~bits
+                            removed += _popcount(bits)
+                            taken[nt] = bits
+                            where_j[nt] = j
+                            where_q[nt] = q
+                            nt += 1
+            if removed == count[lam]:  # pushed to clear: detected, keeps its part in Delta
+                for e in range(nt):
+                    maps[lam, where_j[e], where_q[e]] |= taken[e]
+            else:
+                count[lam] -= removed
+            total += count[lam]
+        out[u] = total
+
+
+@njit(cache=True)
+def joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
+    """The vehicles' cells at steps 1..H (H, m), agent a flying straight from (x0[a], y0[a])
+    through the candidate centres ``seqs[a, :n[a]]`` at ``step`` metres per step and holding at
+    the last one (the kinematic vehicle of section 3.2.1, like
+    :func:`ssm.occupancy.planned_cells`)."""
+    m = n.shape[0]
+    out = np.empty((H, m), dtype=np.int64)
+    for a in range(m):
+        na = n[a]
+        vx = np.empty(na)
+        vy = np.empty(na)
+        for s in range(na):
+            vx[s] = cand_x[seqs[a, s]]
+            vy[s] = cand_y[seqs[a, s]]
+        px, py, seg = x0[a], y0[a], 0
+        for u in range(H):
+            px, py, seg = kernels._advance(px, py, seg, vx, vy, na, step)
+            i, j = kernels._cell(px, py, h, nx, ny)
+            out[u, a] = j * nx + i
+    return out
+
+
+@njit(cache=True)
+def _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws):
+    cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+    _steps(rows0, cells, t0, tx, nx, k, out, ws)
+    return -float(out.sum()) / H
+
+
+def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx):
+    """V(chi) of section 5.3.1, -(dT / T) sum_{s=1..H} sum_lam E_lam(t_i + s), of the joint
+    plan ``seqs[a, :n[a]]`` (one agent: the single-pursuer value)."""
+    out = np.empty(H, dtype=np.int64)
+    ws = _workspace(rows0, n.shape[0], k)
+    return _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws)
+
+
+@njit(cache=True)
+def _key(seqs, n, cand_x, cand_y, x0, y0, need):
+    """The memo key (:func:`ssm.planners.kernels.mix`) of the part of a plan its value
+    depends on: each agent's vertices up to the one it heads for when it has flown ``need``
+    metres (the horizon), the rest never being reached."""
+    a, b = kernels.HASH0
+    for ag in range(n.shape[0]):
+        px, py, flown = x0[ag], y0[ag], 0.0
+        for s in range(n[ag]):
+            if flown >= need:
+                break
+            c = seqs[ag, s]
+            flown += math.hypot(cand_x[c] - px, cand_y[c] - py)
+            px, py = cand_x[c], cand_y[c]
+            a, b = kernels.mix(a, b, c + 1)
+        a, b = kernels.mix(a, b, 0)  # the end of one agent's part
+    return a, b
+
+
+@njit(cache=True)
+def _cells_key(cells):
+    """The memo key of cells per step."""
+    a, b = kernels.HASH0
+    H, m = cells.shape
+    for u in range(H):
+        for g in range(m):
+            a, b = kernels.mix(a, b, cells[u, g])
+    return a, b
+
+
+@njit(cache=True)
+def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, H, step,
+                   h, nx, ny, k, rows0, t0, tx):
+    """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation
+    of section 6.2.4 (one agent: the mutations of section 4.4.2) and a geometric temperature
+    schedule; returns the best plan seen, its lengths, its value (never worse than ``seqs0``)
+    and the number of evaluations of eq. 5.2 (candidates whose cells per step -- all the
+    value depends on, see :func:`_key` -- were met before in this run take their value from
+    a memo)."""
+    m = n0.shape[0]
+    n_cand = cand_x.shape[0]
+    out = np.empty(H, dtype=np.int64)
+    ws = _workspace(rows0, m, k)
+    # two memos: on the plan's reachable vertices (cheap to key) and on its cells per step
+    # (different vertices can give the same cells)
+    plans = kernels.new_memo(iterations + 1)
+    paths = kernels.new_memo(iterations + 1)
+    cur = np.empty((m, cap), dtype=np.int64)
+    n_cur = n0.copy()
+    kernels.copy_plan(cur, n_cur, seqs0, n0)
+    need = H * step
+    v_cur = _value(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out,
+                   ws)
+    kernels.store(plans, _key(cur, n_cur, cand_x, cand_y, x0, y0, need), v_cur)
+    evaluations = 1
+    best = cur.copy()
+    n_best = n_cur.copy()
+    v_best = v_cur
+    trial = np.empty((m, cap), dtype=np.int64)
+    n_trial = np.empty(m, dtype=np.int64)
+    for it in range(iterations):
+        kernels.copy_plan(trial, n_trial, cur, n_cur)
+        kernels.mutate_joint(trial, n_trial, cap, n_cand)
+        key = _key(trial, n_trial, cand_x, cand_y, x0, y0, need)
+        v, found = kernels.recall(plans, key)
+        if not found:
+            cells = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+            cells_key = _cells_key(cells)
+            v, found = kernels.recall(paths, cells_key)
+            if not found:
+                _steps(rows0, cells, t0, tx, nx, k, out, ws)
+                v = -float(out.sum()) / H
+                evaluations += 1
+                kernels.store(paths, cells_key, v)
+            kernels.store(plans, key, v)
+        if kernels.accept(v, v_cur, 1.0, kernels.temperature(t_start, t_end, it, iterations)):
+            kernels.copy_plan(cur, n_cur, trial, n_trial)
+            v_cur = v
+            if v > v_best:
+                kernels.copy_plan(best, n_best, trial, n_trial)
+                v_best = v
+    return best, n_best, v_best, evaluations
