@@ -1,6 +1,6 @@
 """Planning time of the dynamic guaranteed-search planner (issue 5, thesis Table 5.1: 0.20 /
 0.30 / 0.47 / 0.65 s per plan for n = 2 / 3 / 5 / 7; the bar is <= 47 ms median at n = 5 on
-one core).
+one core; CPU time of the planning thread, so a busy machine inflates it little).
 
 Planning states are recorded from closed-loop missions of the chapter 5 case study (80 m,
 V_t = 2.5 m/s, one pursuer, the evaders' initial cells known) at every re-plan; each state is
@@ -58,9 +58,9 @@ def time_plans(states: list, iterations: int, t_start: float, t_end: float
     times, values = [], []
     for i, st in enumerate(states):
         planner = DynamicPlanner(Schedule(iterations, t_start, t_end), np.random.default_rng(i))
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         plan = planner.plan(st)
-        times.append(time.perf_counter() - t0)
+        times.append(time.thread_time() - t0)
         values.append(plan.value)
     return np.array(times), np.array(values)
 

@@ -117,7 +117,7 @@ def _hybrid(scenario, grid, rng):
 
 # The team planners plan for either kind of target; their annealing effort and temperature
 # scale follow the kind (reward units for random targets, cells of uncertainty for evasive).
-_TEAM_DEFAULTS = {"random": (150, 0.05, 0.0005), "evasive": (2000, 5.0, 0.05)}
+_TEAM_DEFAULTS = {"random": (300, 0.05, 0.0005), "evasive": (10000, 5.0, 0.05)}
 
 
 def _team_schedule(scenario):
@@ -242,7 +242,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         "reactive policies (random targets, 6.2.2-6.2.4), fixed paths (evasive, 6.3)",
         _cooperative,
         {"iterations": Field(integer(1, 10_000_000), None, "annealing iterations per plan "
-                             "(default 150 for random targets, 2000 for evasive)"),
+                             "(default 300 for random targets, 10000 for evasive)"),
          "t_start": Field(_POS, None, "initial temperature (default 0.05 random, 5.0 evasive)"),
          "t_end": Field(_POS, None, "final temperature (default 0.0005 random, 0.05 evasive)"),
          "samples": Field(integer(1, 100_000), 16, "rollouts per value (eq. 4.16), random "
@@ -257,7 +257,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         "baseline (section 6.2.3): each UAV plans its own single-UAV policy, ignoring the others",
         _noncooperative,
         {"iterations": Field(integer(1, 10_000_000), None, "annealing iterations per plan "
-                             "(default 150 for random targets, 2000 for evasive)"),
+                             "(default 300 for random targets, 10000 for evasive)"),
          "t_start": Field(_POS, None, "initial temperature (default 0.05 random, 5.0 evasive)"),
          "t_end": Field(_POS, None, "final temperature (default 0.0005 random, 0.05 evasive)"),
          "samples": Field(integer(1, 100_000), 16, "rollouts per value (eq. 4.16), random "
