@@ -9,11 +9,19 @@ annealing iterations, which also gives the open-loop value gap (the objective of
 5.3.1, in cells of uncertainty averaged over the horizon).
 
 Run: .venv/bin/python benchmarks/bench_dynamic.py [--states 40] [--counts 2,3,5,7]
+
+To compare two versions of the planner on the same states, record them once and plan them
+under each version (``PYTHONPATH`` pointing at a worktree of the other commit):
+
+    python benchmarks/bench_dynamic.py --counts 5 --states-file /tmp/s.pkl --iterations 3000,30000
+    PYTHONPATH=/tmp/old python benchmarks/bench_dynamic.py --counts 5 --states-file /tmp/s.pkl \
+        --iterations 3000,30000
 """
 
 from __future__ import annotations
 
 import argparse
+import pickle
 import time
 from pathlib import Path
 
@@ -65,26 +73,57 @@ def time_plans(states: list, iterations: int, t_start: float, t_end: float
     return np.array(times), np.array(values)
 
 
+def pick_states(n: int, count: int, path: Path | None) -> list:
+    """``count`` recorded states at n targets (loaded from, or saved to, ``path``)."""
+    if path is not None and path.exists():
+        with path.open("rb") as f:
+            return pickle.load(f)
+    states, _ = record_states(n, missions=3, duration=120.0)
+    rng = np.random.default_rng(0)
+    pick = rng.choice(len(states), size=min(count, len(states)), replace=False)
+    states = [states[i] for i in sorted(pick)]
+    if path is not None:
+        with path.open("wb") as f:
+            pickle.dump(states, f)
+    return states
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--states", type=int, default=40, help="planning states per n")
     ap.add_argument("--counts", default="2,3,5,7", help="numbers of targets n")
     ap.add_argument("--factor", type=int, default=10, help="the higher effort, x default")
+    ap.add_argument("--states-file", type=Path, default=None,
+                    help="load the planning states from this pickle, or record and save them "
+                         "there (one n only)")
+    ap.add_argument("--iterations", default=None,
+                    help="comma-separated efforts: time each on the states instead of 1x/10x")
     args = ap.parse_args()
 
     from ssm.planners import PLANNERS
 
     schema = PLANNERS["dynamic"].schema
     it0, ts, te = (schema[k].default for k in ("iterations", "t_start", "t_end"))
+    counts = [int(c) for c in args.counts.split(",")]
+    if args.states_file is not None and len(counts) != 1:
+        raise SystemExit("--states-file takes one n (--counts N)")
+    if args.iterations is not None:
+        states = pick_states(counts[0], args.states, args.states_file)
+        import ssm
+
+        print(f"planner code: {Path(ssm.__file__).parent}; {len(states)} states, n = {counts[0]}")
+        time_plans(states[:2], it0, ts, te)
+        for it in (int(v) for v in args.iterations.split(",")):
+            t, v = time_plans(states, it, ts, te)
+            print(f"{it} iterations: median {1e3 * np.median(t):.1f} ms CPU per plan, "
+                  f"mean value {v.mean():.3f} cells", flush=True)
+        return
     print(f"dynamic planner, default {it0} iterations (T_e {ts} -> {te}), vs {args.factor}x")
     print("| n | states | median ms (1x) | mean ms (1x) | median ms "
           f"({args.factor}x) | value gap 1x vs {args.factor}x (cells) | gap % |")
     print("|---|---|---|---|---|---|---|")
-    for n in (int(c) for c in args.counts.split(",")):
-        states, _ = record_states(n, missions=3, duration=120.0)
-        rng = np.random.default_rng(0)
-        pick = rng.choice(len(states), size=min(args.states, len(states)), replace=False)
-        states = [states[i] for i in sorted(pick)]
+    for n in counts:
+        states = pick_states(n, args.states, args.states_file)
         time_plans(states[:2], it0, ts, te)  # warm the compiled kernels
         t1, v1 = time_plans(states, it0, ts, te)
         t10, v10 = time_plans(states, it0 * args.factor, ts, te)
