@@ -65,11 +65,14 @@ def _span(lo, hi, q):
 
 
 @njit(cache=True)
-def _spread(m, tmp, valid):
-    """One N1 dilation of one map (eq. 3.10) in place; returns its new size."""
+def _spread(m, tmp, valid, lo, hi):
+    """One N1 dilation (eq. 3.10) in place of a map whose rows outside lo..hi are empty;
+    returns its new size and row bounds."""
     ny, nw = m.shape
+    jl = max(lo - 1, 0)
+    jh = min(hi + 1, ny - 1)
     count = 0
-    for j in range(ny):
+    for j in range(jl, jh + 1):
         for q in range(nw):
             w = m[j, q]
             v = w | (w << _S1) | (w >> _S1)
@@ -82,11 +85,19 @@ def _spread(m, tmp, valid):
             if j + 1 < ny:
                 v |= m[j + 1, q]
             tmp[j, q] = v & valid[q]
-    for j in range(ny):
+    for j in range(jl, jh + 1):
         for q in range(nw):
             m[j, q] = tmp[j, q]
             count += _popcount(tmp[j, q])
-    return count
+    return count, jl, jh
+
+
+@njit(cache=True)
+def _row_empty(m, j):
+    for q in range(m.shape[1]):  # noqa: SIM110 -- an explicit loop for numba
+        if m[j, q] != _ZERO:
+            return False
+    return True
 
 
 def uncertainty_steps(rows0, cells, t0, tx, nx, k, out):
@@ -106,24 +117,31 @@ def _workspace(rows0, m, k):
     return (np.empty_like(rows0), np.empty((ny, nw), dtype=np.uint64),
             np.empty(n, dtype=np.int64), np.empty(size, dtype=np.uint64),
             np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64),
-            np.empty((m, nw), dtype=np.uint64), np.empty((m, 2), dtype=np.int64))
+            np.empty((m, nw), dtype=np.uint64), np.empty((m, 2), dtype=np.int64),
+            np.empty((n, 2), dtype=np.int64))
 
 
 @njit(cache=True)
 def _steps(rows0, cells, t0, tx, nx, k, out, ws):
-    maps, tmp, count, taken, where_j, where_q, spans, rows = ws
+    maps, tmp, count, taken, where_j, where_q, spans, rows, bounds = ws
     n, ny, nw = rows0.shape
     H, m = cells.shape
     valid = np.empty(nw, dtype=np.uint64)
     for q in range(nw):
         valid[q] = _span(0, nx - 1, q)
-    for lam in range(n):
+    for lam in range(n):  # bounds[lam]: the map's rows outside lo..hi are empty
         c = 0
+        lo, hi = ny, -1
         for j in range(ny):
             for q in range(nw):
-                maps[lam, j, q] = rows0[lam, j, q]
-                c += _popcount(rows0[lam, j, q])
+                w = rows0[lam, j, q]
+                maps[lam, j, q] = w
+                if w != _ZERO:
+                    c += _popcount(w)
+                    lo = min(lo, j)
+                    hi = max(hi, j)
         count[lam] = c
+        bounds[lam, 0], bounds[lam, 1] = lo, hi
     for u in range(H):
         t = t0 + u + 1
         for a in range(m):  # the footprint of pursuer a: rows[a], columns in spans[a]
@@ -135,12 +153,15 @@ def _steps(rows0, cells, t0, tx, nx, k, out, ws):
                 spans[a, q] = _span(ci - k, ci + k, q)
         total = 0
         for lam in range(n):
+            lo, hi = bounds[lam, 0], bounds[lam, 1]
+            if lo > hi:  # an empty map stays empty
+                continue
             if t % tx == 0:
-                count[lam] = _spread(maps[lam], tmp, valid)
+                count[lam], lo, hi = _spread(maps[lam], tmp, valid, lo, hi)
             removed = 0
             nt = 0  # words taken away from the map, to give back if it was pushed to clear
             for a in range(m):
-                for j in range(rows[a, 0], rows[a, 1] + 1):
+                for j in range(max(rows[a, 0], lo), min(rows[a, 1], hi) + 1):
                     for q in range(nw):
                         bits = maps[lam, j, q] & spans[a, q]
                         if bits != _ZERO:
@@ -153,8 +174,13 @@ def _steps(rows0, cells, t0, tx, nx, k, out, ws):
             if removed == count[lam]:  # pushed to clear: detected, keeps its part in Delta
                 for e in range(nt):
                     maps[lam, where_j[e], where_q[e]] |= taken[e]
-            else:
+            elif removed > 0:
                 count[lam] -= removed
+                while lo <= hi and _row_empty(maps[lam], lo):
+                    lo += 1
+                while hi >= lo and _row_empty(maps[lam], hi):
+                    hi -= 1
+            bounds[lam, 0], bounds[lam, 1] = lo, hi
             total += count[lam]
         out[u] = total
 
@@ -168,18 +194,37 @@ def joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
     m = n.shape[0]
     out = np.empty((H, m), dtype=np.int64)
     for a in range(m):
-        na = n[a]
-        vx = np.empty(na)
-        vy = np.empty(na)
-        for s in range(na):
-            vx[s] = cand_x[seqs[a, s]]
-            vy[s] = cand_y[seqs[a, s]]
-        px, py, seg = x0[a], y0[a], 0
-        for u in range(H):
-            px, py, seg = kernels._advance(px, py, seg, vx, vy, na, step)
-            i, j = kernels._cell(px, py, h, nx, ny)
-            out[u, a] = j * nx + i
+        _agent_cells(seqs[a], n[a], cand_x, cand_y, x0[a], y0[a], step, h, nx, ny, out[:, a])
     return out
+
+
+@njit(cache=True)
+def _agent_cells(seq, na, cand_x, cand_y, x0, y0, step, h, nx, ny, out):
+    vx = np.empty(na)
+    vy = np.empty(na)
+    for s in range(na):
+        vx[s] = cand_x[seq[s]]
+        vy[s] = cand_y[seq[s]]
+    px, py, seg = x0, y0, 0
+    for u in range(out.shape[0]):
+        px, py, seg = kernels._advance(px, py, seg, vx, vy, na, step)
+        i, j = kernels._cell(px, py, h, nx, ny)
+        out[u] = j * nx + i
+
+
+@njit(cache=True)
+def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step, h, nx, ny):
+    """``cells`` holds the current plan's cells: recompute the columns of the agents whose
+    sequence the mutation changed (one, or two after a segment swap)."""
+    for a in range(n_trial.shape[0]):
+        same = n_trial[a] == n_cur[a]
+        s = 0
+        while same and s < n_cur[a]:
+            same = trial[a, s] == cur[a, s]
+            s += 1
+        if not same:
+            _agent_cells(trial[a], n_trial[a], cand_x, cand_y, x0[a], y0[a], step, h, nx, ny,
+                         cells[:, a])
 
 
 @njit(cache=True)
@@ -257,13 +302,24 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     v_best = v_cur
     trial = np.empty((m, cap), dtype=np.int64)
     n_trial = np.empty(m, dtype=np.int64)
+    # the current plan's cells, while known (a memo hit leaves the accepted plan's unknown)
+    cur_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+    cur_known = True
+    cells = np.empty((H, m), dtype=np.int64)
     for it in range(iterations):
         kernels.copy_plan(trial, n_trial, cur, n_cur)
         kernels.mutate_joint(trial, n_trial, cap, n_cand)
         key = _key(trial, n_trial, cand_x, cand_y, x0, y0, need)
         v, found = kernels.recall(plans, key)
+        have_cells = not found
         if not found:
-            cells = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+            if cur_known:
+                cells[:] = cur_cells
+                _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step,
+                              h, nx, ny)
+            else:
+                cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, H, step, h, nx,
+                                       ny)
             cells_key = _cells_key(cells)
             v, found = kernels.recall(paths, cells_key)
             if not found:
@@ -275,6 +331,9 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
         if kernels.accept(v, v_cur, 1.0, kernels.temperature(t_start, t_end, it, iterations)):
             kernels.copy_plan(cur, n_cur, trial, n_trial)
             v_cur = v
+            cur_known = have_cells
+            if have_cells:
+                cur_cells[:] = cells
             if v > v_best:
                 kernels.copy_plan(best, n_best, trial, n_trial)
                 v_best = v
