@@ -258,3 +258,47 @@ def test_team_mission_is_reproducible_from_its_seed():
     b = run_to_end(team_loop(50.0, seed=7, duration=20.0))
     np.testing.assert_array_equal(a.reward_hist, b.reward_hist)
     np.testing.assert_array_equal(a.track_hist, b.track_hist)
+
+
+@pytest.mark.parametrize("agents", [1, 3])
+def test_value_memo_leaves_the_annealing_unchanged(agents):
+    """kernels.anneal_joint answers repeated candidates from its memo; with common random
+    numbers the value is a deterministic function of the plan, so the search must return
+    exactly what a loop that evaluates every candidate returns on the same random stream."""
+    state = team_state(7, agents=agents, steps=140)
+    model = PlanModel.from_state(state, 0.05, agents=tuple(range(agents)))
+    mode = REACTIVE if model.n_known else 0
+    u = model.rollout_uniforms(np.random.default_rng(3), 8)
+    starts = [model.for_agent(a).nearest_tour()[:10] for a in range(agents)]
+    seqs0, n0 = kernels_pack(starts)
+    sch = Schedule(300, 0.05, 0.0005)
+    kernels.seed(11)
+    best, n_best, v_best = kernels.anneal_joint(
+        mode, seqs0, n0, 48, sch.iterations, sch.t_start, sch.t_end, 1.0, model.cand_x,
+        model.cand_y, model.cand_kind, model.xs, model.ys, 0, model.H, model.step, model.h,
+        model.nx, model.ny, model.k, model.pu, model.covered0, model.bstar, model.cumb,
+        model.ti, model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, u)
+    # the reference: the same loop in Python, every candidate evaluated
+    kernels.seed(11)
+    cur, n_cur = kernels_pack(starts, 48)
+    v_cur = model.joint_value([cur[a, :n_cur[a]] for a in range(agents)], mode, u)
+    ref, v_ref = [cur[a, :n_cur[a]].copy() for a in range(agents)], v_cur
+    trial, n_trial = cur.copy(), n_cur.copy()
+    for it in range(sch.iterations):
+        kernels.copy_plan(trial, n_trial, cur, n_cur)
+        kernels.mutate_joint(trial, n_trial, 48, model.n_cand)
+        v = model.joint_value([trial[a, :n_trial[a]] for a in range(agents)], mode, u)
+        if kernels.accept(v, v_cur, 1.0, kernels.temperature(sch.t_start, sch.t_end, it,
+                                                               sch.iterations)):
+            kernels.copy_plan(cur, n_cur, trial, n_trial)
+            v_cur = v
+            if v > v_ref:
+                ref, v_ref = [trial[a, :n_trial[a]].copy() for a in range(agents)], v
+    assert v_best == v_ref
+    assert [list(best[a, :n_best[a]]) for a in range(agents)] == [list(r) for r in ref]
+
+
+def kernels_pack(seqs, cap=None):
+    from ssm.planners.model import pack
+
+    return pack([np.asarray(s, dtype=np.int64) for s in seqs], cap)
