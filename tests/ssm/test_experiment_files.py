@@ -80,6 +80,7 @@ def test_thesis_parameters_of_fig4_18():
 def test_cooperative_files_sweep_only_n_at_least_m():
     raw = load_toml(EXPERIMENTS[0].parent / "fig6_5.toml")
     raw["planners"] = ["greedy"]
+    raw.pop("planner_settings")  # the cooperative planners' settings: greedy has none
     exp = experiment_from_dict(raw, EXPERIMENTS[0].parent / "fig6_5.toml")
     cells = exp.cells
     assert all(c["targets.count"] >= c["agents.count"] for c in cells)
