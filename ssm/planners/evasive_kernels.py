@@ -26,7 +26,6 @@ _M1 = np.uint64(0x5555555555555555)
 _M2 = np.uint64(0x3333333333333333)
 _M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
 _H01 = np.uint64(0x0101010101010101)
-_S1 = np.uint64(1)
 _S2 = np.uint64(2)
 _S4 = np.uint64(4)
 _S56 = np.uint64(56)
@@ -46,7 +45,7 @@ def pack_rows(maps: np.ndarray, nx: int, ny: int) -> np.ndarray:
 
 @njit(cache=True)
 def _popcount(x):
-    x = x - ((x >> _S1) & _M1)
+    x = x - ((x >> _ONE) & _M1)
     x = (x & _M2) + ((x >> _S2) & _M2)
     x = (x + (x >> _S4)) & _M4
     return np.int64((x * _H01) >> _S56)
@@ -75,7 +74,7 @@ def _spread(m, tmp, valid, lo, hi):
     for j in range(jl, jh + 1):
         for q in range(nw):
             w = m[j, q]
-            v = w | (w << _S1) | (w >> _S1)
+            v = w | (w << _ONE) | (w >> _ONE)
             if q > 0:
                 v |= m[j, q - 1] >> _S63
             if q + 1 < nw:
