@@ -2,10 +2,12 @@
 
 Every agent has its own planner instance and plans from its own subjective state, with the
 agents it can sense (those within L_c, eq. 6.14); it flies only its own part of the plan and
-never receives another agent's plan. Agents whose states are equal compute equal joint plans
-(the cooperative planner is seeded by its state), so the loop computes such a plan once and
-hands every one of those agents its own part: the same result, without paying m times for it
-(docs/decisions.md); ``tests/ssm/test_cooperative.py`` checks that separate instances agree.
+never receives another agent's plan. Agents whose states and previous joint plans are equal
+compute equal joint plans (the cooperative planner is seeded by its state and starts also
+from its previous plan, :mod:`ssm.planners.joint_memory`), so the loop computes such a plan
+once and hands every one of those agents its own part and the memory of it: the same result,
+without paying m times for it (docs/decisions.md); ``tests/ssm/test_cooperative.py`` checks
+that separate instances agree.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ class DistributedPlanning:
         """One planning round: ``state_of(a)`` is agent a's own subjective state (all agents'
         positions in it; only those in range are kept)."""
         groups = neighbours(positions, self.comm_range)
-        done: dict[object, tuple[Plan, float]] = {}
+        done: dict[object, tuple[Plan, float, Planner]] = {}
         out = []
         for a, group in enumerate(groups):
             state = state_of(a)
@@ -60,13 +62,14 @@ class DistributedPlanning:
             key = getattr(planner, "memo_key", lambda s: None)(state)
             shared = key is not None and key in done
             if shared:
-                plan, elapsed = done[key]
+                plan, elapsed, source = done[key]
+                planner.adopt(source)  # remember the plan as if it had computed it
             else:
                 c0 = time.perf_counter()
                 plan = planner.plan(state)
                 elapsed = time.perf_counter() - c0
                 if key is not None:
-                    done[key] = (plan, elapsed)
+                    done[key] = (plan, elapsed, planner)
             i = state.self_index
             out.append(AgentPlan(plan.paths[i], plan, group, elapsed, shared, i))
         return out

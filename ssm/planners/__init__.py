@@ -116,37 +116,48 @@ def _hybrid(scenario, grid, rng):
 
 
 # The team planners plan for either kind of target; their annealing effort and temperature
-# scale follow the kind (reward units for random targets, cells of uncertainty for evasive).
-_TEAM_DEFAULTS = {"random": (300, 0.05, 0.0005), "evasive": (10000, 5.0, 0.05)}
+# scale follow the kind (reward units for random targets, cells of uncertainty for evasive):
+# (iterations, t_start, t_end, iterations of each agent's own plan for the cooperative
+# planner's independent start; None: the same as the joint search). docs/decisions.md D45-D47.
+_TEAM_DEFAULTS = {
+    ("cooperative", "random"): (600, 0.05, 0.0005, 100),
+    ("cooperative", "evasive"): (30000, 0.3, 0.003, 1000),
+    ("noncooperative", "random"): (300, 0.05, 0.0005, None),
+    ("noncooperative", "evasive"): (10000, 5.0, 0.05, None),
+}
 
 
-def _team_schedule(scenario):
+def _team_schedules(scenario):
+    """The planner's annealing schedule and the one of the independent start."""
     from ssm.planners.policies import Schedule
 
     p = _params(scenario)
-    iterations, t_start, t_end = _TEAM_DEFAULTS[scenario.targets.kind]
+    iterations, t_start, t_end, alone = _TEAM_DEFAULTS[scenario.planner.name,
+                                                       scenario.targets.kind]
     schedule = Schedule(p["iterations"] or iterations, p["t_start"] or t_start,
                         p["t_end"] or t_end)
     _check_temperatures({"t_start": schedule.t_start, "t_end": schedule.t_end})
-    return schedule
+    alone = p.get("independent_iterations") or alone or schedule.iterations
+    return schedule, Schedule(alone, schedule.t_start, schedule.t_end)
 
 
 def _cooperative(scenario, grid, rng):
+    p = _params(scenario)
+    schedule, independent = _team_schedules(scenario)
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import JointDynamicPlanner
 
-        return JointDynamicPlanner(_team_schedule(scenario), rng)
+        return JointDynamicPlanner(schedule, rng, p["warm_start"], independent)
     from ssm.planners.cooperative import CooperativePlanner
 
-    p = _params(scenario)
-    return CooperativePlanner(_team_schedule(scenario), scenario.belief.loss_threshold, rng,
-                              p["samples"], p["independent_start"])
+    return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],
+                              p["independent_start"], p["warm_start"], independent)
 
 
 def _noncooperative(scenario, grid, rng):
     from ssm.planners.cooperative import NonCooperativePlanner
 
-    schedule = _team_schedule(scenario)
+    schedule, _ = _team_schedules(scenario)
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import DynamicPlanner
 
@@ -241,14 +252,19 @@ PLANNERS: dict[str, PlannerSpec] = {
         "joint plans of several UAVs, each agent planning from its own state: heuristic "
         "reactive policies (random targets, 6.2.2-6.2.4), fixed paths (evasive, 6.3)",
         _cooperative,
-        {"iterations": Field(integer(1, 10_000_000), None, "annealing iterations per plan "
-                             "(default 300 for random targets, 10000 for evasive)"),
-         "t_start": Field(_POS, None, "initial temperature (default 0.05 random, 5.0 evasive)"),
-         "t_end": Field(_POS, None, "final temperature (default 0.0005 random, 0.05 evasive)"),
+        {"iterations": Field(integer(1, 10_000_000), None, "annealing iterations of the joint "
+                             "search (default 600 for random targets, 30000 for evasive)"),
+         "t_start": Field(_POS, None, "initial temperature (default 0.05 random, 0.3 evasive)"),
+         "t_end": Field(_POS, None, "final temperature (default 0.0005 random, 0.003 evasive)"),
          "samples": Field(integer(1, 100_000), 16, "rollouts per value (eq. 4.16), random "
                           "targets"),
          "independent_start": Field(boolean, True, "also start from every agent's own "
-                                    "single-UAV plan (never worse than planning alone)")},
+                                    "single-UAV plan (never worse than planning alone)"),
+         "independent_iterations": Field(integer(1, 10_000_000), None, "annealing iterations "
+                                         "of each agent's own plan for that start (default "
+                                         "100 for random targets, 1000 for evasive)"),
+         "warm_start": Field(boolean, True, "also start from what is left of the agent's "
+                             "previous joint plan, like the single-UAV planners")},
         _check_team_temperatures,
         targets=("random", "evasive"),
     ),

@@ -41,6 +41,7 @@ class PlanningState:
     degrade: np.ndarray  # B*(s dT) for s = 0, 1, ... (section 3.4.2.2)
     trigger: str = "initial"  # why the loop plans now: initial, period, detection, loss
     self_index: int = 0  # which of ``positions`` is the agent doing the planning (chapter 6)
+    agents: tuple[int, ...] | None = None  # the mission's ids of ``positions`` (None: 0..m-1)
 
     @property
     def horizon_steps(self) -> int:
@@ -50,6 +51,11 @@ class PlanningState:
     def n_agents(self) -> int:
         return len(self.positions)
 
+    @property
+    def agent_ids(self) -> tuple[int, ...]:
+        """The mission's agent id of each entry of ``positions``."""
+        return tuple(range(self.n_agents)) if self.agents is None else self.agents
+
     def restricted_to(self, agents: tuple[int, ...]) -> PlanningState:
         """The same state with only ``agents`` (e.g. those in communication range, eq.
         6.14); ``self_index`` follows the planning agent, which must be among them."""
@@ -58,8 +64,10 @@ class PlanningState:
         idx = list(agents)
         if self.self_index not in idx:
             raise ValueError(f"agent {self.self_index} plans but is not in {agents}")
+        ids = self.agent_ids
         return replace(self, positions=self.positions[idx].copy(),
-                       headings=self.headings[idx].copy(), self_index=idx.index(self.self_index))
+                       headings=self.headings[idx].copy(), self_index=idx.index(self.self_index),
+                       agents=tuple(ids[i] for i in idx))
 
 
 @dataclass(frozen=True)

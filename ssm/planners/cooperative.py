@@ -9,19 +9,21 @@
 
 Both are *distributed*: an agent's planner instance sees only that agent's subjective state
 (``PlanningState.self_index`` says which agent it is) and the loop flies only that agent's
-part of the plan. The joint planner derives its random seed from the state itself, so agents
-holding the same state compute the same joint plan without exchanging it (section 6.2.2).
+part of the plan. The joint planner derives its random seed from the state itself and starts
+also from what is left of its previous joint plan, so agents holding the same state and the
+same previous plan compute the same joint plan without exchanging it (section 6.2.2;
+:mod:`ssm.planners.joint_memory`).
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import replace
 
 import numpy as np
 
 from ssm.planners import kernels
 from ssm.planners.base import Plan, PlanningState
+from ssm.planners.joint_memory import JointMemory, state_seed
 from ssm.planners.model import PlanModel, pack
 from ssm.planners.policies import (
     CAPACITY,
@@ -33,44 +35,21 @@ from ssm.planners.policies import (
 from ssm.vehicle import WaypointPath
 
 
-def state_seed(state: PlanningState, salt: int) -> int:
-    """A seed that is a function of the subjective state only (and of the mission's
-    planner ``salt``): equal states give equal seeds."""
-    return int.from_bytes(state_digest(state, salt)[:4], "little") & 0x7FFFFFFF
-
-
-def state_digest(state: PlanningState, salt: int) -> bytes:
-    """SHA-256 of what a joint plan depends on (not of which agent is planning)."""
-    h = hashlib.sha256()
-    h.update(np.int64(salt).tobytes())
-    h.update(np.float64(round(state.time, 9)).tobytes())
-    h.update(np.ascontiguousarray(np.round(state.positions, 9)).tobytes())
-    h.update(np.ascontiguousarray(state.p_unknown).tobytes())
-    for kt in state.known:
-        h.update(np.array([kt.target, kt.cell, round(kt.age, 9)]).tobytes())
-    maps = getattr(state, "maps", None)  # evasive targets: every target's occupancy map
-    if maps is not None:
-        h.update(np.ascontiguousarray(maps.maps).tobytes())
-        h.update(np.int64(getattr(state, "step", 0)).tobytes())
-    return h.digest()
-
-
-class CooperativePlanner:
+class CooperativePlanner(JointMemory):
     """Joint heuristic reactive planning for every agent in the state (eq. 6.2/6.13)."""
 
     name = "cooperative"
 
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
-                 samples: int = 16, independent_start: bool = True) -> None:
+                 samples: int = 16, independent_start: bool = True,
+                 warm_start: bool = True, independent: Schedule | None = None) -> None:
         self.schedule = schedule
+        self.independent = schedule if independent is None else independent
         self.loss_threshold = loss_threshold
         self.salt = int(rng.integers(2**31 - 1))  # the same in every agent of one mission
         self.samples = samples
         self.independent_start = independent_start
-
-    def memo_key(self, state: PlanningState) -> bytes:
-        """Agents with equal keys compute equal joint plans (see :mod:`ssm.team`)."""
-        return state_digest(state, self.salt)
+        self.warm_start = warm_start
 
     def plan(self, state: PlanningState) -> Plan:
         agents = tuple(range(state.n_agents))
@@ -81,9 +60,10 @@ class CooperativePlanner:
         uniforms = (model.rollout_uniforms(rng, self.samples) if mode == REACTIVE
                     else model.no_uniforms())
         starts = [[model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]]
+        starts += self.warm_starts(state, model)
         alone = None
         if self.independent_start:  # Theorem 6.2: never worse than planning alone
-            alone = independent_sequences(model, self.schedule, mode, uniforms)
+            alone = independent_sequences(model, self.independent, mode, uniforms)
             starts.append(alone)
         start = max(starts, key=lambda seqs: model.joint_value(seqs, mode, uniforms))
         seqs0, n0 = pack(start, CAPACITY)
@@ -94,6 +74,7 @@ class CooperativePlanner:
             model.covered0, model.bstar, model.cumb, model.ti, model.tj, model.anchor0,
             model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)
         seqs = [best[a, : n[a]].copy() for a in agents]
+        self.remember(state, model, seqs)
         plan = joint_plan(model, seqs, float(value), state.speed, self.name)
         if alone is not None:
             plan.info["independent_candidates"] = [[int(c) for c in s] for s in alone]

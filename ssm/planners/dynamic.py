@@ -30,6 +30,7 @@ import numpy as np
 from ssm.occupancy import OccupancyMaps
 from ssm.planners import evasive_kernels, kernels
 from ssm.planners.base import Plan, PlanningState
+from ssm.planners.joint_memory import JointMemory, state_seed
 from ssm.planners.model import PlanModel, pack
 from ssm.planners.policies import CAPACITY, Schedule, _remaining
 from ssm.vehicle import WaypointPath
@@ -132,29 +133,25 @@ class DynamicObjective:
         return [best[a, : n_best[a]].copy() for a in range(len(n_best))], float(value)
 
 
-class JointDynamicPlanner:
+class JointDynamicPlanner(JointMemory):
     """Section 6.3: joint fixed paths of several pursuers against evasive targets -- the
     dynamic guaranteed search of section 5.5 over joint plans (one route per pursuer, the
     union footprint clearing the occupancy maps, eq. 5.2), on the shared joint annealing with
     the segment swap of section 6.2.4. Seeded by its state, like the random-target joint
-    planner, and started from the better of the pursuers' nearest tours and their own
-    single-pursuer plans (never worse than planning alone, Theorem 6.2)."""
+    planner, and started from the best of the pursuers' nearest tours, their own
+    single-pursuer plans (never worse than planning alone, Theorem 6.2) and what is left of
+    its previous joint plan (:mod:`ssm.planners.joint_memory`)."""
 
     name = "cooperative"
 
-    def __init__(self, schedule: Schedule, rng: np.random.Generator) -> None:
+    def __init__(self, schedule: Schedule, rng: np.random.Generator, warm_start: bool = True,
+                 independent: Schedule | None = None) -> None:
         self.schedule = schedule
+        self.independent = schedule if independent is None else independent
         self.salt = int(rng.integers(2**31 - 1))
-
-    def memo_key(self, state: PlanningState) -> bytes:
-        """Agents with equal keys compute equal joint plans (see :mod:`ssm.team`)."""
-        from ssm.planners.cooperative import state_digest
-
-        return state_digest(state, self.salt)
+        self.warm_start = warm_start
 
     def plan(self, state: PlanningState) -> Plan:
-        from ssm.planners.cooperative import state_seed
-
         maps = getattr(state, "maps", None)
         if maps is None:
             raise ValueError("the joint dynamic planner needs occupancy maps (evasive targets)")
@@ -168,18 +165,20 @@ class JointDynamicPlanner:
         for a in agents:  # each pursuer's own best route, as if it were alone
             solo = model.for_agent(a)
             (seq,), _ = DynamicObjective(solo, maps, step).anneal([solo.nearest_tour()],
-                                                                  self.schedule)
+                                                                  self.independent)
             alone.append(seq)
         tours = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]
-        start = max((tours, alone), key=objective)
+        start = max([tours, *self.warm_starts(state, model), alone], key=objective)
         seqs, value = objective.anneal(start, self.schedule)
-        paths, cells = [], []
+        paths, cells, flown = [], [], []
         for a, seq in enumerate(seqs):
             solo = model.for_agent(a)
             seq = within_horizon(solo, seq)
+            flown.append(seq)
             pts, _, _ = solo.vertices(seq)
             paths.append(WaypointPath(np.vstack([[solo.x0, solo.y0], pts]), state.speed))
             cells.append([int(model.cand_cell[c]) for c in seq])
+        self.remember(state, model, flown)
         info: dict[str, Any] = {"cells": cells, "planner": self.name,
                                 "independent_value": objective(alone)}
         return Plan(tuple(paths), float(value), info)

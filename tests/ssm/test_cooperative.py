@@ -37,18 +37,61 @@ def team_state(seed: int, agents: int, steps: int):
     return loop.planning_state("test")
 
 
-def test_every_agent_computes_the_same_joint_plan_from_the_same_state():
+def test_every_agent_computes_the_same_joint_plan_from_the_same_state_and_history():
+    earlier = team_state(3, agents=3, steps=95)
     state = team_state(3, agents=3, steps=120)
-    other = team_state(8, agents=3, steps=90)
     planners = [CooperativePlanner(SCHEDULE, 0.05, np.random.default_rng(11), samples=8)
                 for _ in range(3)]
-    planners[1].plan(other)  # a history of its own must not matter: the state seeds the plan
-    planners[2].plan(state)
+    for me, p in enumerate(planners):  # the same previous round in every agent
+        p.plan(replace(earlier, self_index=me))
+    keys = [p.memo_key(replace(state, self_index=me)) for me, p in enumerate(planners)]
     plans = [p.plan(replace(state, self_index=me)) for me, p in enumerate(planners)]
+    assert keys[0] == keys[1] == keys[2]
     for p in plans[1:]:
         assert p.value == plans[0].value
         for a in range(3):
             np.testing.assert_array_equal(p.paths[a].points, plans[0].paths[a].points)
+    # an agent with another history remembers another plan: another key, never handed theirs
+    fresh = CooperativePlanner(SCHEDULE, 0.05, np.random.default_rng(11), samples=8)
+    assert fresh.memo_key(state) != keys[0]
+    fresh.plan(team_state(8, agents=3, steps=90))
+    assert fresh.memo_key(state) != keys[0]
+
+
+def test_the_previous_joint_plan_is_a_start_mapped_by_agent_id():
+    from ssm.planners.policies import _remaining
+
+    state = team_state(3, agents=3, steps=120)
+    planner = CooperativePlanner(SCHEDULE, 0.05, np.random.default_rng(11), samples=8)
+    planner.plan(state)
+    prev = planner.previous
+    assert prev.agents == (0, 1, 2) and prev.time == state.time
+    model = PlanModel.from_state(state, 0.05, agents=(0, 1, 2))
+    # no time flown: every route is left whole
+    for got, seq in zip(prev.remainder(state.time, model, (0, 1, 2)), prev.seqs):
+        np.testing.assert_array_equal(got, seq)
+    # agents 2 and 0 only, in that order, 4 s later: each gets its own route's rest
+    later = replace(state, time=state.time + 4.0).restricted_to((2, 0))
+    assert later.agent_ids == (2, 0)
+    sub = PlanModel.from_state(later, 0.05, agents=(0, 1))
+    rest = prev.remainder(later.time, sub, later.agent_ids)
+    for j, g in enumerate((2, 0)):
+        want = _remaining((prev.time, prev.model.for_agent(g), prev.seqs[g]), later.time,
+                          sub.for_agent(j))
+        np.testing.assert_array_equal(rest[j], want)
+        route = np.column_stack([model.cand_x[prev.seqs[g]], model.cand_y[prev.seqs[g]]])
+        legs = np.linalg.norm(np.diff(np.vstack([state.positions[g], route]), axis=0), axis=1)
+        flown = int((np.cumsum(legs) <= 4.0 * state.speed).sum())
+        assert flown > 0 and len(want) == len(route) - flown
+    # an agent that was not in the previous plan starts from its nearest tour
+    newcomer = replace(later, agents=(2, 7))
+    rest = prev.remainder(newcomer.time, sub, newcomer.agent_ids)
+    np.testing.assert_array_equal(rest[1], sub.for_agent(1).nearest_tour())
+    # long after the horizon nothing is left: no warm start
+    assert prev.remainder(state.time + 100.0, model, (0, 1, 2)) is None
+    assert len(planner.warm_starts(state, model)) == 1
+    planner.warm_start = False
+    assert planner.warm_starts(state, model) == []
 
 
 def test_a_different_state_gives_a_different_seed_and_plan():
@@ -235,6 +278,21 @@ def test_full_communication_every_agent_holds_the_pseudo_state_and_shares_the_pl
     assert loop.states.maps[0] is loop.states.maps[2] is loop.states.pseudo_maps
     assert loop.plan.info["shared"] == [False, True, True]  # computed once, same for all
     assert loop.plan.info["groups"] == [[0, 1, 2]] * 3
+    digests = {p.previous.digest() for p in loop.planners}
+    assert len(digests) == 1  # every agent remembers the joint plan it flies a part of
+
+
+def test_sharing_a_joint_plan_changes_nothing_against_every_agent_computing_it():
+    shared = run_to_end(team_loop(math.inf, seed=5, duration=20.0))
+    alone = team_loop(math.inf, seed=5, duration=20.0)
+    for p in alone.planners:
+        p.memo_key = lambda state: None  # no sharing: each agent computes its own plan
+    run_to_end(alone)
+    assert alone.plan.info["shared"] == [False, False, False]
+    np.testing.assert_array_equal(shared.reward_hist, alone.reward_hist)
+    np.testing.assert_array_equal(shared.track_hist, alone.track_hist)
+    for a, b in zip(shared.plan.paths, alone.plan.paths):
+        np.testing.assert_array_equal(a.points, b.points)
 
 
 def test_limited_range_states_diverge_and_the_reward_is_the_pseudo_agents():
@@ -302,3 +360,39 @@ def kernels_pack(seqs, cap=None):
     from ssm.planners.model import pack
 
     return pack([np.asarray(s, dtype=np.int64) for s in seqs], cap)
+
+
+@pytest.mark.parametrize(("kind", "planner", "joint", "alone", "t_start"), [
+    ("random", "cooperative", 600, 100, 0.05),
+    ("random", "noncooperative", 300, 300, 0.05),
+    ("evasive", "cooperative", 30000, 1000, 0.3),
+    ("evasive", "noncooperative", 10000, 10000, 5.0),
+])
+def test_team_defaults_follow_the_planner_and_the_kind_of_target(kind, planner, joint, alone,
+                                                                 t_start):
+    from ssm.planners import make_planner
+
+    case = ROOT / "examples" / f"chapter6_{kind}_case_study.toml"
+    doc = apply_overrides(load_toml(case), {"planner.name": planner})
+    made = make_planner(scenario_from_dict(doc), None, np.random.default_rng(0))
+    if planner == "cooperative":
+        assert (made.schedule.iterations, made.independent.iterations) == (joint, alone)
+        assert made.schedule.t_start == made.independent.t_start == t_start
+        assert made.warm_start is True
+    else:
+        single = made.make_single()
+        assert single.schedule.iterations == joint and single.schedule.t_start == t_start
+    named = apply_overrides(load_toml(case), {"planner.name": "cooperative",
+                                              "planner.independent_iterations": 7,
+                                              "planner.warm_start": False})
+    made = make_planner(scenario_from_dict(named), None, np.random.default_rng(0))
+    assert made.independent.iterations == 7 and made.warm_start is False
+
+
+def test_a_non_positive_independent_effort_is_refused_with_the_allowed_range():
+    from ssm.validation import ConfigError
+
+    doc = apply_overrides(load_toml(ROOT / "examples" / "chapter6_random_case_study.toml"),
+                          {"planner.independent_iterations": 0})
+    with pytest.raises(ConfigError, match=r"planner.independent_iterations = 0 .*allowed"):
+        scenario_from_dict(doc)

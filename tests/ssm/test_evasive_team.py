@@ -78,3 +78,22 @@ def test_limited_range_pursuers_keep_their_own_maps_and_the_pseudo_agent_scores(
         assert loop.reward_hist[loop.step_index] == -loop.maps.uncertainty().sum()
     assert diverged
     assert any(len(g) < 3 for g in loop.plan.info["groups"])
+
+
+def test_pursuers_sharing_a_joint_plan_fly_as_if_each_had_computed_it():
+    """The joint planner starts also from its previous plan (joint_memory); under full
+    communication the loop computes each round's plan once and hands it, and the memory of
+    it, to every pursuer. Planning separately must give the same mission."""
+    over = {"planner.name": "cooperative", **FAST, "time.duration": 15.0}
+    shared = run_to_end(MissionLoop(load_scenario(CASE, over), seed=6))
+    alone = MissionLoop(load_scenario(CASE, over), seed=6)
+    for p in alone.planners:
+        p.memo_key = lambda state: None
+    run_to_end(alone)
+    assert shared.plan.info["shared"] == [False, True, True]
+    assert alone.plan.info["shared"] == [False, False, False]
+    assert shared.planners[0].previous is not None
+    np.testing.assert_array_equal(shared.e_hist, alone.e_hist)
+    np.testing.assert_array_equal(shared.track_hist, alone.track_hist)
+    for a, b in zip(shared.plan.paths, alone.plan.paths):
+        np.testing.assert_array_equal(a.points, b.points)
