@@ -71,6 +71,7 @@ class PreviousJointPlan:
         return out if any_left else None
 
     def digest(self) -> bytes:
+        """SHA-256 of everything :meth:`remainder` depends on."""
         h = hashlib.sha256()
         h.update(np.float64(round(self.time, 9)).tobytes())
         h.update(np.array(self.agents, dtype=np.int64).tobytes())
