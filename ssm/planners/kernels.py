@@ -340,7 +340,12 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
 
     Monitoring checks are sampled with the rollout's uniforms (common random numbers across
     candidate trajectories); the search term enters as its conditional expectation, which
-    does not depend on the check outcomes before the next branching (docs/decisions.md)."""
+    does not depend on the check outcomes before the next branching (docs/decisions.md).
+
+    Rollouts whose check outcomes have agreed so far are in the same state, so they are
+    flown once, as a group that splits where their outcomes part (docs/decisions.md D48).
+    Each rollout's sum is still built by the same additions, and the mean adds them in
+    rollout order, so the value is the per-rollout one bit for bit."""
     m = x0.shape[0]
     n_known = ti.shape[0]
     m_roll = uniforms.shape[0]
@@ -358,10 +363,6 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 mon_y[a, r] = vy[a, s]
                 mon_kind[a, r] = vkind[a, s]
                 n_mon[a] += 1
-    bx = np.empty((m, cap))
-    by = np.empty((m, cap))
-    bkind = np.empty((m, cap), dtype=np.int64)
-    bcand = np.empty((m, cap), dtype=np.int64)
     tx = np.empty((m, cap))
     ty = np.empty((m, cap))
     c1x = np.empty(cap)
@@ -372,10 +373,6 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     reacts = np.zeros(m, dtype=np.bool_)
     q = np.zeros(n_known)
     no_found = np.zeros(1, dtype=np.int64)
-    nb = np.empty(m, dtype=np.int64)
-    px = np.empty(m)
-    py = np.empty(m)
-    seg = np.empty(m, dtype=np.int64)
     ci = np.empty(m, dtype=np.int64)
     cj = np.empty(m, dtype=np.int64)
     t_start = np.empty(m, dtype=np.int64)
@@ -385,53 +382,115 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     base_x = np.empty((H + 1, m))
     base_y = np.empty((H + 1, m))
     base_seg = np.empty((H + 1, m), dtype=np.int64)
-    base_ci = np.empty((H + 1, m), dtype=np.int64)
-    base_cj = np.empty((H + 1, m), dtype=np.int64)
     search_add = np.zeros(H + 1)
     first_cover = np.full(covered0.shape[0], H + 1, dtype=np.int64)
     swept = covered0.copy()
-    for a in range(m):
-        px[a], py[a], seg[a] = x0[a], y0[a], 0
+    px0 = x0.copy()
+    py0 = y0.copy()
+    seg0 = np.zeros(m, dtype=np.int64)
     for u in range(1, H + 1):
         for a in range(m):
-            px[a], py[a], seg[a] = _advance(px[a], py[a], seg[a], vx[a], vy[a], n[a], step)
-            ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
-            base_x[u, a], base_y[u, a], base_seg[u, a] = px[a], py[a], seg[a]
-            base_ci[u, a], base_cj[u, a] = ci[a], cj[a]
+            px0[a], py0[a], seg0[a] = _advance(px0[a], py0[a], seg0[a], vx[a], vy[a], n[a],
+                                               step)
+            ci[a], cj[a] = _cell(px0[a], py0[a], h, nx, ny)
+            base_x[u, a], base_y[u, a], base_seg[u, a] = px0[a], py0[a], seg0[a]
             for jj in range(max(0, cj[a] - k), min(ny, cj[a] + k + 1)):
                 for ii in range(max(0, ci[a] - k), min(nx, ci[a] + k + 1)):
                     if not swept[jj * nx + ii]:
                         first_cover[jj * nx + ii] = u
             search_add[u] += _sweep(ci[a], cj[a], k, nx, ny, swept, pu) * _cum(cumb, H - u + 1)
-    grand = 0.0
-    for roll in range(m_roll):
-        for a in range(m):
-            nb[a] = n[a]
-            for s in range(n[a]):
-                bx[a, s] = vx[a, s]
-                by[a, s] = vy[a, s]
-                bkind[a, s] = vkind[a, s]
-                bcand[a, s] = vcand[a, s]
-            px[a], py[a], seg[a] = x0[a], y0[a], 0
-        covered = covered0  # replaced by a copy at the first re-plan
-        anchor = anchor0.copy()
-        alive = alive0.copy()
-        draw = 0
-        total = 0.0
-        on_base = True
-        for u in range(1, H + 1):
-            if on_base:
+    # One slot per live group of rollouts (at most one per rollout): its routes, poses,
+    # belief and running sum, the step it is at and its members, members[lo:hi].
+    g_x = np.empty((m_roll, m, cap))
+    g_y = np.empty((m_roll, m, cap))
+    g_kind = np.empty((m_roll, m, cap), dtype=np.int64)
+    g_cand = np.empty((m_roll, m, cap), dtype=np.int64)
+    g_nb = np.empty((m_roll, m), dtype=np.int64)
+    g_px = np.empty((m_roll, m))
+    g_py = np.empty((m_roll, m))
+    g_seg = np.empty((m_roll, m), dtype=np.int64)
+    g_cov = np.empty((m_roll, covered0.shape[0]), dtype=np.bool_)
+    g_base = np.empty(m_roll, dtype=np.bool_)  # still on the base routes (g_cov unused)
+    g_anchor = np.empty((m_roll, n_known), dtype=np.int64)
+    g_alive = np.empty((m_roll, n_known), dtype=np.bool_)
+    g_draw = np.empty(m_roll, dtype=np.int64)
+    g_total = np.empty(m_roll)
+    g_u = np.empty(m_roll, dtype=np.int64)
+    g_moved = np.empty(m_roll, dtype=np.bool_)  # step g_u's move is done, its checks are not
+    g_lo = np.empty(m_roll, dtype=np.int64)
+    g_hi = np.empty(m_roll, dtype=np.int64)
+    members = np.arange(m_roll)
+    scratch = np.empty(m_roll, dtype=np.int64)
+    bounds = np.empty(m_roll + 1, dtype=np.int64)
+    check_draw = np.empty(max(n_known, 1), dtype=np.int64)
+    check_b = np.empty(max(n_known, 1))
+    totals = np.empty(m_roll)
+    free = np.arange(1, m_roll + 1)  # free[:n_free] are free; slot 0 holds all rollouts
+    n_free = m_roll - 1
+    pending = np.empty(m_roll, dtype=np.int64)
+    for a in range(m):
+        g_nb[0, a] = n[a]
+        for s in range(n[a]):
+            g_x[0, a, s] = vx[a, s]
+            g_y[0, a, s] = vy[a, s]
+            g_kind[0, a, s] = vkind[a, s]
+            g_cand[0, a, s] = vcand[a, s]
+        g_px[0, a], g_py[0, a], g_seg[0, a] = x0[a], y0[a], 0
+    g_base[0] = True
+    g_anchor[0] = anchor0
+    g_alive[0] = alive0
+    g_draw[0], g_total[0], g_u[0], g_moved[0], g_lo[0], g_hi[0] = 0, 0.0, 1, False, 0, m_roll
+    pending[0] = 0
+    n_pending = 1
+    while n_pending > 0:
+        n_pending -= 1
+        g = pending[n_pending]
+        bx, by, bkind, bcand, nb = g_x[g], g_y[g], g_kind[g], g_cand[g], g_nb[g]
+        px, py, seg = g_px[g], g_py[g], g_seg[g]
+        covered, anchor, alive = g_cov[g], g_anchor[g], g_alive[g]
+        on_base, draw, total, lo, hi = g_base[g], g_draw[g], g_total[g], g_lo[g], g_hi[g]
+        moved = g_moved[g]
+        for u in range(g_u[g], H + 1):
+            if moved:  # a group split off at this step's checks
                 for a in range(m):
-                    px[a], py[a], seg[a] = base_x[u, a], base_y[u, a], base_seg[u, a]
-                    ci[a], cj[a] = base_ci[u, a], base_cj[u, a]
-                total += search_add[u]
-            else:
-                for a in range(m):
-                    px[a], py[a], seg[a] = _advance(px[a], py[a], seg[a], bx[a], by[a], nb[a],
-                                                    step)
                     ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
-                    mass = _sweep(ci[a], cj[a], k, nx, ny, covered, pu)
-                    total += mass * _cum(cumb, H - u + 1)
+                moved = False
+            else:
+                if on_base:
+                    for a in range(m):
+                        px[a], py[a], seg[a] = base_x[u, a], base_y[u, a], base_seg[u, a]
+                        ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+                    total += search_add[u]
+                else:
+                    for a in range(m):
+                        px[a], py[a], seg[a] = _advance(px[a], py[a], seg[a], bx[a], by[a],
+                                                        nb[a], step)
+                        ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+                        mass = _sweep(ci[a], cj[a], k, nx, ny, covered, pu)
+                        total += mass * _cum(cumb, H - u + 1)
+                if hi - lo > 1:  # the group splits where its members' check outcomes part
+                    n_checks = 0
+                    for lam in range(n_known):
+                        if not alive[lam]:
+                            continue
+                        b = _b(bstar, u - anchor[lam])
+                        if b != 0.0 and _checker(ti[lam], tj[lam], ci, cj, k) >= 0:
+                            check_draw[n_checks] = draw + n_checks
+                            check_b[n_checks] = b
+                            n_checks += 1
+                    n_groups = _split(members, lo, hi, uniforms, check_draw, check_b,
+                                      n_checks, bounds, scratch)
+                    for part in range(1, n_groups):
+                        n_free -= 1
+                        f = free[n_free]
+                        _copy_group(g, f, m, on_base, g_x, g_y, g_kind, g_cand, g_nb, g_px,
+                                    g_py, g_seg, g_cov, g_anchor, g_alive)
+                        g_base[f], g_draw[f], g_total[f], g_u[f] = on_base, draw, total, u
+                        g_moved[f], g_lo[f], g_hi[f] = True, bounds[part], bounds[part + 1]
+                        pending[n_pending] = f
+                        n_pending += 1
+                    hi = bounds[1]
+            roll = members[lo]  # every member has this rollout's outcomes so far
             for a in range(m):
                 reacts[a] = False
             for lam in range(n_known):
@@ -464,10 +523,8 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 if not reacts[a]:
                     continue
                 if on_base:  # leave the shared base: the covered cells as of step u
-                    covered = covered0.copy()
                     for c in range(covered.shape[0]):
-                        if first_cover[c] <= u:
-                            covered[c] = True
+                        covered[c] = covered0[c] or first_cover[c] <= u
                     on_base = False
                 m1 = _branch_on_loss(px[a], py[a], seg[a], bx[a], by[a], bkind[a], bcand[a],
                                      nb[a], lost[a], alive, mon_x[a], mon_y[a], mon_kind[a],
@@ -508,8 +565,66 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                         w += 1
                     nb[a] = w
                 seg[a] = 0
-        grand += total
+        for i in range(lo, hi):
+            totals[members[i]] = total
+        free[n_free] = g
+        n_free += 1
+    grand = 0.0
+    for roll in range(m_roll):
+        grand += totals[roll]
     return grand / m_roll
+
+
+@njit(cache=True)
+def _split(members, lo, hi, uniforms, check_draw, check_b, n_checks, bounds, scratch):
+    """Reorder ``members[lo:hi]`` into runs of equal outcomes of this step's checks (check
+    c passes for rollout r when ``uniforms[r, check_draw[c]] < check_b[c]``); the runs are
+    ``members[bounds[i]:bounds[i + 1]]``. Returns their count."""
+    bounds[0], bounds[1] = lo, hi
+    n_runs = 1
+    for c in range(n_checks):
+        d, b = check_draw[c], check_b[c]
+        run = 0
+        while run < n_runs:
+            s0, s1 = bounds[run], bounds[run + 1]
+            w = s0
+            for i in range(s0, s1):  # passes first, in order, then failures
+                if uniforms[members[i], d] < b:
+                    scratch[w] = members[i]
+                    w += 1
+            cut = w
+            for i in range(s0, s1):
+                if not uniforms[members[i], d] < b:
+                    scratch[w] = members[i]
+                    w += 1
+            if s0 < cut < s1:
+                for i in range(s0, s1):
+                    members[i] = scratch[i]
+                for r in range(n_runs, run, -1):
+                    bounds[r + 1] = bounds[r]
+                bounds[run + 1] = cut
+                n_runs += 1
+                run += 1
+            run += 1
+    return n_runs
+
+
+@njit(cache=True)
+def _copy_group(g, f, m, on_base, g_x, g_y, g_kind, g_cand, g_nb, g_px, g_py, g_seg, g_cov,
+                g_anchor, g_alive):
+    """Slot f becomes a copy of slot g's routes, poses and belief."""
+    for a in range(m):
+        nb = g_nb[g, a]
+        g_nb[f, a] = nb
+        g_x[f, a, :nb] = g_x[g, a, :nb]
+        g_y[f, a, :nb] = g_y[g, a, :nb]
+        g_kind[f, a, :nb] = g_kind[g, a, :nb]
+        g_cand[f, a, :nb] = g_cand[g, a, :nb]
+        g_px[f, a], g_py[f, a], g_seg[f, a] = g_px[g, a], g_py[g, a], g_seg[g, a]
+    if not on_base:
+        g_cov[f] = g_cov[g]
+    g_anchor[f] = g_anchor[g]
+    g_alive[f] = g_alive[g]
 
 
 @njit(cache=True)

@@ -126,6 +126,50 @@ def test_theorem_6_2_joint_plan_at_least_independent_plans(seed, agents):
     assert diffs.mean() >= -3 * se - 1e-12, (diffs.mean(), se)
 
 
+def _rollout_sum(model: PlanModel, seqs: list[np.ndarray], uniforms: np.ndarray) -> float:
+    """kernels.reactive_sum_joint on the agents' flown paths, as evaluate_joint builds them."""
+    m, H = model.n_agents, model.H
+    cap = 2 * max(len(s) for s in seqs) + 2 * H + 8
+    vx, vy = np.empty((m, cap)), np.empty((m, cap))
+    vk, vc = np.empty((m, cap), dtype=np.int64), np.empty((m, cap), dtype=np.int64)
+    nv = np.array([kernels.build_path(s, len(s), model.cand_x, model.cand_y, model.cand_kind,
+                                      model.alive0, model.xs[a], model.ys[a], H * model.step,
+                                      vx[a], vy[a], vk[a], vc[a])
+                   for a, s in enumerate(seqs)], dtype=np.int64)
+    return kernels.reactive_sum_joint(
+        model.xs, model.ys, vx, vy, vk, vc, nv, H, model.step, model.h, model.nx, model.ny,
+        model.k, model.pu, model.covered0, model.bstar, model.cumb, model.ti, model.tj,
+        model.anchor0, model.alive0, uniforms)
+
+
+@pytest.mark.parametrize(("seed", "agents"), [(4, 1), (6, 3), (9, 2), (12, 5)])
+def test_grouped_rollouts_give_each_rollouts_own_sum_bit_for_bit(seed, agents):
+    """Rollouts are flown as one group until their check outcomes part (docs/decisions.md
+    D48). A one-rollout call never groups, so the value over 48 rollouts must equal the
+    in-order mean of the 48 one-rollout sums exactly, on random joint plans whose rollouts
+    part and re-plan (each plan is checked to have several distinct rollouts)."""
+    state = team_state(seed, agents=max(agents, 2), steps=100 + 10 * seed)
+    model = PlanModel.from_state(state, 0.05, agents=tuple(range(state.n_agents)))
+    model = model.for_agent(0) if agents == 1 else model
+    assert model.n_known >= 1
+    rng = np.random.default_rng(seed)
+    u = model.rollout_uniforms(rng, 48)
+    parted = 0
+    for _ in range(8):
+        seqs = [np.concatenate([rng.integers(0, model.n_cand, size=int(rng.integers(1, 6))),
+                                model.monitoring_candidates()]).astype(np.int64)
+                for _ in range(model.n_agents)]
+        for s in seqs:
+            rng.shuffle(s)
+        singles = [_rollout_sum(model, seqs, u[r:r + 1]) for r in range(len(u))]
+        mean = 0.0
+        for v in singles:
+            mean += v
+        assert _rollout_sum(model, seqs, u) == mean / len(u)
+        parted += len(set(singles)) > 2
+    assert parted >= 4  # the groups did split: the test is not about identical rollouts
+
+
 def test_noncooperative_agent_plans_alone_and_holds_the_others():
     state = team_state(5, agents=3, steps=90)
     rng = np.random.default_rng(1)
