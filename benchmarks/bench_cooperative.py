@@ -8,6 +8,7 @@ cooperative planner itself for 10-30 s (the planning state of one agent, with th
 its range); each state planned twice at the defaults. Median CPU time per plan.
 
 Usage: python benchmarks/bench_cooperative.py [--states 2] [--agents 2,5,10]
+                                             [--targets random,evasive]
 """
 
 from __future__ import annotations
@@ -56,11 +57,17 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--states", type=int, default=2)
     ap.add_argument("--agents", default="2,5,10")
+    ap.add_argument("--targets", default="random,evasive", help="target kinds to time")
     args = ap.parse_args()
     ms = [int(v) for v in args.agents.split(",")]
+    kinds = args.targets.split(",")
+    unknown = sorted(set(kinds) - set(CASES))
+    if unknown:
+        ap.error(f"--targets: {', '.join(unknown)} is not a target kind; allowed: "
+                 f"{', '.join(CASES)}")
     ok = True
     print(f"{'targets':<9}{'L_c':>6}{'m':>4}{'agents in range':>17}{'CPU median per plan':>22}")
-    for kind in ("random", "evasive"):
+    for kind in kinds:
         for comm in (math.inf, 30.0):
             for m in ms:
                 cpu, sizes = [], []
@@ -77,8 +84,8 @@ def main() -> int:
                 lc = "inf" if math.isinf(comm) else f"{comm:g}"
                 print(f"{kind:<9}{lc:>6}{m:>4}{statistics.mean(sizes):>17.1f}"
                       f"{1e3 * med:>19.1f} ms", flush=True)
-    print(f"bars at m = 5, n = 7, L_c unlimited: random {BARS_S['random']} s, "
-          f"evasive {BARS_S['evasive']} s")
+    print("bars at m = 5, n = 7, L_c unlimited: "
+          + ", ".join(f"{kind} {BARS_S[kind]} s" for kind in kinds))
     return 0 if ok else 1
 
 

@@ -1,6 +1,6 @@
 """`ssm report`: tables of a results store -- means with 95 % confidence intervals per
-scenario cell and planner, and pivot tables such as the thesis's planning-time Tables 4.1,
-5.1 and 6.1-6.6."""
+scenario cell and planner, the first planner against each other one paired on the same
+cases, and pivot tables such as the thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
 
 from __future__ import annotations
 
@@ -76,6 +76,33 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     return "\n".join(lines)
 
 
+def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, first: str,
+                 other: str) -> str:
+    """Per cell, ``first`` minus ``other`` on the cases both completed (the planners of one
+    cell and case index fly the same seed): the mean difference with its Student-t 95 %
+    interval, and in how many pairs ``first`` scored higher."""
+    dims = [a["name"] for a in exp["axes"]]
+    groups = group(rows, dims)
+    head = [*dims, "pairs", f"{first} − {other}", "95 % CI", f"{first} higher"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for key in _ordered_keys(exp, dims):
+        by_case: dict[str, dict[int, float]] = {first: {}, other: {}}
+        for r in groups.get(key, []):
+            value = metric_value(r, metric)
+            if r.planner in by_case and r.status == "completed" and value is not None:
+                by_case[r.planner][r.case] = float(value)
+        cases = sorted(set(by_case[first]) & set(by_case[other]))
+        if not cases:
+            continue
+        diffs = [by_case[first][c] - by_case[other][c] for c in cases]
+        est = mean_ci(diffs)
+        ci = f"[{_fmt(est.low)}, {_fmt(est.high)}]" if est.n > 1 else "–"
+        higher = f"{sum(d > 0 for d in diffs)} of {len(diffs)}"
+        lines.append("| " + " | ".join([*map(str, key), str(est.n), _fmt(est.mean), ci,
+                                         higher]) + " |")
+    return "\n".join(lines)
+
+
 def dimension_labels(exp: dict[str, Any], dim: str) -> list[Any]:
     if dim == "planner":
         return list(exp["planners"])
@@ -101,6 +128,11 @@ def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
     ]
     for metric in exp["metrics"]:
         parts += ["", f"## {metric}", "", metric_table(exp, rows, metric)]
+    first, *others = exp["planners"]
+    for other in others:
+        for metric in exp["metrics"]:
+            parts += ["", f"## {metric}: {first} − {other}, paired on the same cases", "",
+                      paired_table(exp, rows, metric, first, other)]
     specs = exp["tables"] or ([{
         "name": "planning time", "metric": "planning_time_s.mean", "rows": "planner",
         "columns": exp["axes"][0]["name"], "title": "mean planning time per plan",

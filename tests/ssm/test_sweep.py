@@ -147,6 +147,43 @@ def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     assert "--figure 'nope' is not a figure" in capsys.readouterr().err
 
 
+def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
+    from ssm.report import render_report
+    from ssm.store import ResultRow
+
+    exp = {"title": "t", "name": "n", "source": "s", "seed": 1, "cases": 6,
+           "planners": ["cooperative", "noncooperative", "greedy"],
+           "metrics": ["average_reward"], "figures": [], "tables": [],
+           "axes": [{"name": "targets.count", "labels": [3, 5]}]}
+    rng = np.random.default_rng(4)
+    coop, non = rng.normal(3.0, 0.5, 6), rng.normal(2.6, 0.5, 6)
+    rows = []
+    for i in range(6):
+        rows.append(ResultRow(f"c{i}", {"targets.count": 3}, "cooperative", i, "completed",
+                              None, {"average_reward": float(coop[i])}, {}))
+        status = "error" if i == 4 else "completed"  # case 4 has no pair, case 5 neither
+        if i != 5:
+            rows.append(ResultRow(f"n{i}", {"targets.count": 3}, "noncooperative", i, status,
+                                  None, {"average_reward": float(non[i])}, {}))
+    text = render_report(exp, rows)
+    assert "## average_reward: cooperative − noncooperative, paired on the same cases" in text
+    assert "## average_reward: cooperative − greedy, paired on the same cases" in text
+    d = coop[:4] - non[:4]
+    low, high = stats.t.interval(0.95, 3, loc=d.mean(), scale=stats.sem(d))
+    section = text.split("cooperative − noncooperative, paired")[1].split("##")[0]
+    line = next(ln for ln in section.splitlines() if ln.startswith("| 3 |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[1] == "4" and float(cells[2]) == pytest.approx(d.mean(), rel=1e-3)
+    lo, hi = (float(v) for v in cells[3].strip("[]").split(","))
+    assert (lo, hi) == pytest.approx((low, high), rel=1e-3)
+    assert cells[4] == f"{int((d > 0).sum())} of 4"
+    assert "| 5 |" not in section  # no pairs in that cell: no line
+    greedy = text.split("cooperative − greedy, paired")[1].split("##")[0]
+    assert "| 3 |" not in greedy  # greedy flew no case
+    one = render_report({**exp, "planners": ["cooperative"]}, rows[:1])
+    assert "paired on the same cases" not in one
+
+
 BAD = [
     ('planners = ["greedy", "greedy"]', "planners = ['greedy', 'greedy'] is not allowed"),
     ('planners = ["dynamic"]', "plans for evasive targets, not for targets.kind = 'random'"),
