@@ -349,6 +349,8 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     m = x0.shape[0]
     n_known = ti.shape[0]
     m_roll = uniforms.shape[0]
+    if m_roll == 0:
+        raise ValueError("the reactive value needs at least one rollout")
     cap = max(2 * np.max(n) + 2 * H + 8, 16)
     # each agent's original monitoring sequence (for its complement)
     mon_x = np.empty((m, cap))

@@ -136,9 +136,10 @@ class PlanModel:
         if mode == 0:
             return self.no_uniforms() if uniforms is None else uniforms
         need = self.H * max(self.n_known, 1)
-        if uniforms is None or uniforms.ndim != 2 or uniforms.shape[1] < need:
-            raise ValueError(f"the reactive value needs rollout uniforms of shape (m, >= {need})"
-                             "; use rollout_uniforms(rng, m)")
+        if (uniforms is None or uniforms.ndim != 2 or uniforms.shape[0] < 1
+                or uniforms.shape[1] < need):
+            raise ValueError(f"the reactive value needs rollout uniforms of shape (m >= 1, "
+                             f">= {need}); use rollout_uniforms(rng, m)")
         return uniforms
 
     def no_uniforms(self) -> np.ndarray:

@@ -269,6 +269,11 @@ def test_reactive_value_refuses_missing_rollouts():
     model = PlanModel.from_state(state, 0.05, agents=(0, 1))
     with pytest.raises(ValueError, match="needs rollout uniforms"):
         model.joint_value([np.array([0]), np.array([1])], REACTIVE)
+    no_rows = model.rollout_uniforms(np.random.default_rng(1), 0)
+    with pytest.raises(ValueError, match=r"shape \(m >= 1"):
+        model.joint_value([np.array([0]), np.array([1])], REACTIVE, no_rows)
+    with pytest.raises(ValueError, match="at least one rollout"):  # the kernel itself
+        _rollout_sum(model, [np.array([0]), np.array([1])], no_rows)
 
 
 # ------------------------------------------------------------------ communication
