@@ -84,6 +84,7 @@ class TableSpec:
     rows: str  # "planner" or an axis name
     columns: str  # an axis name or "planner"
     title: str
+    planner: str = ""  # only this planner's cases ("": every planner, pooled unless a dimension)
 
 
 @dataclass(frozen=True)
@@ -362,6 +363,7 @@ _TABLE = {
     "rows": Field(string, "planner"),
     "columns": Field(string, help="name the axis whose values are the columns"),
     "title": Field(string, ""),
+    "planner": Field(string, ""),
 }
 
 
@@ -434,6 +436,11 @@ def experiment_from_dict(raw: dict[str, Any], source: Path) -> Experiment:
                     f"tables[{i}].{key} = {describe(value)} is not an axis; allowed: "
                     + ", ".join(sorted(dims))
                 )
+        if t.planner and t.planner not in top["planners"]:
+            raise ConfigError(
+                f"tables[{i}].planner = {describe(t.planner)} is not one of the planners; "
+                "allowed: " + ", ".join(repr(p) for p in top["planners"])
+            )
     exp = Experiment(
         name=top["name"],
         title=top["title"] or top["name"],

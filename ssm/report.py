@@ -59,6 +59,8 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     """Mean of ``spec['metric']`` with rows x columns from two dimensions (others pooled)."""
     r_dim, c_dim = spec["rows"], spec["columns"]
     r_vals, c_vals = dimension_labels(exp, r_dim), dimension_labels(exp, c_dim)
+    if spec.get("planner"):  # (absent from stores made before the key)
+        rows = [r for r in rows if r.planner == spec["planner"]]
     groups = group(rows, [r_dim, c_dim])
     unit = " s" if spec["metric"].startswith(("planning_time_s", "wall_time_s")) else ""
     lines = [f"| {r_dim} \\ {c_dim} | " + " | ".join(map(str, c_vals)) + " |",
@@ -139,7 +141,9 @@ def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
     }] if exp["axes"] else [])
     for spec in specs:
         parts += ["", f"## {spec['title'] or spec['name']}", "",
-                  f"mean of `{spec['metric']}` per case", "", pivot_table(exp, rows, spec)]
+                  f"mean of `{spec['metric']}` per case"
+                  + (f", {spec['planner']} only" if spec.get("planner") else ""), "",
+                  pivot_table(exp, rows, spec)]
     infeasible: dict[tuple, str] = {}
     for r in rows:
         if r.status == "infeasible":

@@ -73,6 +73,10 @@ class ResultsStore:
                 f"identity {meta.get('identity', '?')[:12]}, this one {identity[:12]}); "
                 "allowed: the same experiment file to resume, or another --out"
             )
+        else:  # the same results: take the file's figures, tables and titles as they are now
+            with store._conn:
+                store._conn.execute("UPDATE meta SET value = ? WHERE key = 'experiment'",
+                                    (json.dumps(experiment, sort_keys=True),))
         return store
 
     @classmethod

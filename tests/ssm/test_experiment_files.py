@@ -33,7 +33,15 @@ def test_every_thesis_figure_and_table_has_a_file():
     covered = _figures_covered()
     assert [f for f in THESIS_ITEMS if f not in covered] == []
     names = {p.stem for p in EXPERIMENTS}
-    assert [t for t in THESIS_TABLES if f"table{t}" not in names] == []
+    tables = {t["name"]: (p.stem, t) for p in EXPERIMENTS
+              for t in load_toml(p).get("tables", [])}
+    assert [t for t in THESIS_TABLES if f"table{t}" not in names | set(tables)] == []
+    # chapter 6's tables come from their figure's sweep, laid out as in the thesis
+    for t in THESIS_TABLES[2:]:
+        stem, spec = tables[f"table{t}"]
+        assert stem.startswith("fig6_"), stem
+        assert (spec["rows"], spec["columns"], spec["planner"]) == (
+            "agents.count", "targets.count", "cooperative")
 
 
 @pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
@@ -81,6 +89,7 @@ def test_cooperative_files_sweep_only_n_at_least_m():
     raw = load_toml(EXPERIMENTS[0].parent / "fig6_5.toml")
     raw["planners"] = ["greedy"]
     raw.pop("planner_settings")  # the cooperative planners' settings: greedy has none
+    raw.pop("tables")  # (one is of the cooperative planner only)
     exp = experiment_from_dict(raw, EXPERIMENTS[0].parent / "fig6_5.toml")
     cells = exp.cells
     assert all(c["targets.count"] >= c["agents.count"] for c in cells)

@@ -184,6 +184,42 @@ def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
     assert "paired on the same cases" not in one
 
 
+def test_a_table_of_one_planner_and_resuming_takes_the_files_new_tables(tmp_path, capsys):
+    table = """
+[[tables]]
+name = "time"
+title = "greedy only"
+rows = "targets.count"
+columns = "targets.count"
+metric = "average_reward"
+planner = "greedy"
+"""
+    p = write_experiment(tmp_path, cases=2)
+    run_sweep(load_experiment(p), tmp_path / "r", workers=1, progress=False)
+    p.write_text(p.read_text() + table)  # presentation only: the same experiment
+    assert main(["sweep", str(p), "--out", str(tmp_path / "r"), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    section = out.split("## greedy only")[1]
+    assert "`average_reward` per case, greedy only" in section
+    store = ResultsStore.open_existing(tmp_path / "r")
+    rows = store.rows()
+    store.close()
+    greedy = np.mean([r.metrics["average_reward"] for r in rows
+                      if r.planner == "greedy" and r.cell["targets.count"] == 5])
+    pooled = np.mean([r.metrics["average_reward"] for r in rows
+                      if r.cell["targets.count"] == 5])
+    line = next(ln for ln in section.splitlines() if ln.startswith("| 5 |"))
+    assert float(line.split("|")[3]) == pytest.approx(greedy, rel=5e-3)  # 3 digits
+    assert greedy != pytest.approx(pooled, rel=5e-3)  # the filter made the difference
+    p.write_text(p.read_text().replace('planner = "greedy"', 'planner = "fsoa"'))
+    assert main(["sweep", str(p), "--out", str(tmp_path / "r"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "tables[0].planner = 'fsoa' is not one of the planners" in err
+    assert err.count("\n") == 1
+
+
 BAD = [
     ('planners = ["greedy", "greedy"]', "planners = ['greedy', 'greedy'] is not allowed"),
     ('planners = ["dynamic"]', "plans for evasive targets, not for targets.kind = 'random'"),
