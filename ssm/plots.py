@@ -48,8 +48,9 @@ def draw_figure(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
             means, errs = np.array(means, float), np.array(errs, float)
             label = f"{s_dim}={sv}" if s_dim != "planner" else str(sv)
             if spec["kind"] == "bar":
-                ax.bar(pos + (si - (len(series) - 1) / 2) * width, np.nan_to_num(means), width,
-                       yerr=np.nan_to_num(errs), capsize=2, label=label)
+                ok = np.isfinite(means)  # a cell not run (e.g. n < m) gets no bar, not a 0
+                ax.bar(pos[ok] + (si - (len(series) - 1) / 2) * width, means[ok], width,
+                       yerr=np.nan_to_num(errs[ok]), capsize=2, label=label, color=f"C{si}")
             else:
                 ax.errorbar(pos, means, yerr=errs, fmt=STYLES[si % len(STYLES)], capsize=3,
                             ms=4, lw=1.2, label=label)

@@ -301,3 +301,28 @@ def test_constraints_compare_axis_values_and_settings_may_not_shadow_an_axis(tmp
                                         '"planner.horizon" = [5.0, 10.0]'))
     with pytest.raises(ConfigError, match=r"would override the axis that sets planner\.horizon"):
         load_experiment(p)
+
+
+def test_a_bar_figure_draws_no_bar_for_a_cell_without_cases(tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from ssm import plots
+    from ssm.store import ResultRow
+
+    exp = {"title": "t", "name": "n", "axes": [{"name": "agents.count", "labels": [2, 5]},
+                                               {"name": "targets.count", "labels": [2, 7]}],
+           "planners": ["cooperative", "noncooperative"]}
+    rows = [ResultRow(f"{p}{m}{n}{i}", {"agents.count": m, "targets.count": n}, p, i,
+                      "completed", None, {"average_reward": 1.0 + i}, {})
+            for p in exp["planners"] for m, n in [(2, 2), (2, 7), (5, 7)] for i in range(3)]
+    kept = []
+    monkeypatch.setattr(plots.plt, "close", kept.append)
+    spec = {"x": "targets.count", "series": "planner", "panels": ["agents.count"],
+            "kind": "bar", "metric": "average_reward", "title": ""}
+    plots.draw_figure(exp, rows, spec, tmp_path / "f.png")
+    (fig,) = kept
+    bars = [len(ax.patches) for ax in fig.axes if ax.get_visible()]
+    assert bars == [4, 2]  # m = 5 flew no case with n = 2: no bar there, not a zero
+    heights = {round(p.get_height(), 6) for ax in fig.axes for p in ax.patches}
+    assert heights == {2.0}  # the mean of 1, 2, 3
+    plt.close(fig)
