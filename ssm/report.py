@@ -1,6 +1,6 @@
 """`ssm report`: tables of a results store -- means with 95 % confidence intervals per
 scenario cell and planner, the first planner against each other one paired on the same
-cases, and pivot tables such as the thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
+cases (and each level of a paired axis against its first), and pivot tables such as the thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
 
 from __future__ import annotations
 
@@ -78,30 +78,40 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     return "\n".join(lines)
 
 
-def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, first: str,
-                 other: str) -> str:
-    """Per cell, ``first`` minus ``other`` on the cases both completed (the planners of one
-    cell and case index fly the same seed): the mean difference with its Student-t 95 %
-    interval, and in how many pairs ``first`` scored higher."""
-    dims = [a["name"] for a in exp["axes"]]
+def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: str, a: Any,
+                 b: Any) -> str:
+    """Per cell of the other dimensions, level ``a`` of ``dim`` (a planner, or a value of a
+    paired axis) minus level ``b`` on the cases both completed (they fly the same seed): the
+    mean difference with its Student-t 95 % interval, the same relative to b's mean over
+    those cases, and in how many pairs ``a`` scored higher."""
+    dims = [x["name"] for x in exp["axes"] if x["name"] != dim]
+    if dim != "planner":
+        dims.append("planner")
     groups = group(rows, dims)
-    head = [*dims, "pairs", f"{first} − {other}", "95 % CI", f"{first} higher"]
+    head = [*dims, "pairs", f"{a} − {b}", "95 % CI", f"{a} higher", f"relative to {b}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for key in _ordered_keys(exp, dims):
-        by_case: dict[str, dict[int, float]] = {first: {}, other: {}}
+        by_case: dict[Any, dict[int, float]] = {a: {}, b: {}}
         for r in groups.get(key, []):
+            side = r.planner if dim == "planner" else r.cell.get(dim)
             value = metric_value(r, metric)
-            if r.planner in by_case and r.status == "completed" and value is not None:
-                by_case[r.planner][r.case] = float(value)
-        cases = sorted(set(by_case[first]) & set(by_case[other]))
+            if side in by_case and r.status == "completed" and value is not None:
+                by_case[side][r.case] = float(value)
+        cases = sorted(set(by_case[a]) & set(by_case[b]))
         if not cases:
             continue
-        diffs = [by_case[first][c] - by_case[other][c] for c in cases]
+        diffs = [by_case[a][c] - by_case[b][c] for c in cases]
         est = mean_ci(diffs)
         ci = f"[{_fmt(est.low)}, {_fmt(est.high)}]" if est.n > 1 else "–"
         higher = f"{sum(d > 0 for d in diffs)} of {len(diffs)}"
+        base = sum(by_case[b][c] for c in cases) / len(cases)
+        rel = "–"
+        if base != 0:
+            rel = f"{100 * est.mean / base:+.1f} %"
+            if est.n > 1:
+                rel += f" [{100 * est.low / base:+.1f}, {100 * est.high / base:+.1f}] %"
         lines.append("| " + " | ".join([*map(str, key), str(est.n), _fmt(est.mean), ci,
-                                         higher]) + " |")
+                                         higher, rel]) + " |")
     return "\n".join(lines)
 
 
@@ -134,7 +144,13 @@ def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
     for other in others:
         for metric in exp["metrics"]:
             parts += ["", f"## {metric}: {first} − {other}, paired on the same cases", "",
-                      paired_table(exp, rows, metric, first, other)]
+                      paired_table(exp, rows, metric, "planner", first, other)]
+    for dim in exp.get("paired_axes", []):  # (absent from stores made before the key)
+        base, *levels = dimension_labels(exp, dim)
+        for level in levels:
+            for metric in exp["metrics"]:
+                parts += ["", f"## {metric}: {dim} {level} − {base}, paired on the same cases",
+                          "", paired_table(exp, rows, metric, dim, level, base)]
     specs = exp["tables"] or ([{
         "name": "planning time", "metric": "planning_time_s.mean", "rows": "planner",
         "columns": exp["axes"][0]["name"], "title": "mean planning time per plan",

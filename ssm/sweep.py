@@ -191,6 +191,7 @@ def experiment_record(exp: Experiment, cases: int) -> dict[str, Any]:
         "planners": list(exp.planners),
         "metrics": list(exp.metrics),
         "axes": [{"name": a.name, "labels": list(a.labels)} for a in exp.axes],
+        "paired_axes": list(exp.paired_axes),
         "figures": [asdict(f) for f in exp.figures],
         "tables": [asdict(t) for t in exp.tables],
     }

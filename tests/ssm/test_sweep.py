@@ -177,6 +177,9 @@ def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
     lo, hi = (float(v) for v in cells[3].strip("[]").split(","))
     assert (lo, hi) == pytest.approx((low, high), rel=1e-3)
     assert cells[4] == f"{int((d > 0).sum())} of 4"
+    base = non[:4].mean()
+    assert cells[5] == (f"{100 * d.mean() / base:+.1f} % "
+                        f"[{100 * low / base:+.1f}, {100 * high / base:+.1f}] %")
     assert "| 5 |" not in section  # no pairs in that cell: no line
     greedy = text.split("cooperative − greedy, paired")[1].split("##")[0]
     assert "| 3 |" not in greedy  # greedy flew no case
@@ -218,6 +221,35 @@ planner = "greedy"
     err = capsys.readouterr().err
     assert "tables[0].planner = 'fsoa' is not one of the planners" in err
     assert err.count("\n") == 1
+
+
+def test_report_pairs_each_level_of_a_paired_axis_with_its_first():
+    from ssm.report import render_report
+    from ssm.store import ResultRow
+
+    levels = ["1x (600)", "10x (6000)"]
+    exp = {"title": "t", "name": "n", "source": "s", "seed": 1, "cases": 8,
+           "planners": ["cooperative"], "metrics": ["average_reward"], "figures": [],
+           "tables": [], "paired_axes": ["planner.iterations"],
+           "axes": [{"name": "agents.count", "labels": [3, 5]},
+                    {"name": "planner.iterations", "labels": levels}]}
+    rng = np.random.default_rng(7)
+    one, ten = rng.normal(3.8, 0.3, 8), rng.normal(4.0, 0.3, 8)
+    rows = [ResultRow(f"{lv}{i}", {"agents.count": 5, "planner.iterations": lv},
+                      "cooperative", i, "completed", None, {"average_reward": float(v[i])}, {})
+            for lv, v in zip(levels, (one, ten)) for i in range(8)]
+    text = render_report(exp, rows)
+    title = "## average_reward: planner.iterations 10x (6000) − 1x (600), paired on the same cases"
+    section = text.split(title)[1].split("##")[0]
+    line = next(ln for ln in section.splitlines() if ln.startswith("| 5 | cooperative |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    d = ten - one
+    low, high = stats.t.interval(0.95, 7, loc=d.mean(), scale=stats.sem(d))
+    assert cells[2] == "8" and float(cells[3]) == pytest.approx(d.mean(), rel=1e-3)
+    assert cells[6] == (f"{100 * d.mean() / one.mean():+.1f} % "
+                        f"[{100 * low / one.mean():+.1f}, {100 * high / one.mean():+.1f}] %")
+    assert "| 3 |" not in section  # no case flew with 3 agents
+    assert "paired on the same cases" not in render_report({**exp, "paired_axes": []}, rows)
 
 
 BAD = [
