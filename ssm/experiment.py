@@ -51,6 +51,9 @@ TIMINGS = (
     "planning_time_s.median",
     "planning_time_s.max",
     "planning_time_s.count",
+    "planning_cpu_s.mean",  # CPU time of the planning thread: unlike the wall time above,
+    "planning_cpu_s.median",  # not inflated by other processes on the same cores
+    "planning_cpu_s.max",
     "wall_time_s",
     "worker_max_rss_mb",  # peak memory of the worker process after this case
 )

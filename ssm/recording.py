@@ -102,6 +102,7 @@ class EventLog:
         self.loss_reasons: dict[str, int] = {}
         self.replan_triggers: dict[str, int] = {}
         self.planning_times: list[float] = []
+        self.planning_cpu_times: list[float] = []
 
     def emit(self, event: dict[str, Any]) -> None:
         kind = event["event"]
@@ -113,6 +114,7 @@ class EventLog:
             r = event["trigger"]
             self.replan_triggers[r] = self.replan_triggers.get(r, 0) + 1
             self.planning_times.append(event["planning_time_s"])
+            self.planning_cpu_times.append(event["planning_cpu_s"])
         if self._f is not None:
             self._f.write(json.dumps(event, default=_jsonable) + "\n")
 

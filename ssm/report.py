@@ -62,7 +62,7 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     if spec.get("planner"):  # (absent from stores made before the key)
         rows = [r for r in rows if r.planner == spec["planner"]]
     groups = group(rows, [r_dim, c_dim])
-    unit = " s" if spec["metric"].startswith(("planning_time_s", "wall_time_s")) else ""
+    unit = " s" if spec["metric"].startswith(("planning_", "wall_time_s")) else ""
     lines = [f"| {r_dim} \\ {c_dim} | " + " | ".join(map(str, c_vals)) + " |",
              "|" + "---|" * (len(c_vals) + 1)]
     for rv in r_vals:

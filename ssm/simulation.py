@@ -304,8 +304,9 @@ class MissionLoop:
     def replan(self, trigger: str) -> Plan:
         """Plan from the current state and hand each vehicle its path."""
         state = self.planning_state(trigger)
-        c0 = wallclock.perf_counter()
+        c0, cpu0 = wallclock.perf_counter(), wallclock.thread_time()
         plan = self.planner.plan(state)
+        cpu = wallclock.thread_time() - cpu0  # (inside the wall-time window)
         elapsed = wallclock.perf_counter() - c0
         if len(plan.paths) != len(self.vehicles):
             raise RuntimeError(
@@ -320,6 +321,7 @@ class MissionLoop:
             "event": "replan",
             "trigger": trigger,
             "planning_time_s": elapsed,
+            "planning_cpu_s": cpu,
             "value": plan.value,
             "paths": [np.round(p.points, 3) for p in plan.paths],
             **plan.info,
@@ -384,6 +386,7 @@ class MissionLoop:
             "replans": log.counts.get("replan", 0),
             "replans_by_trigger": dict(sorted(log.replan_triggers.items())),
             "planning_time_s": timing_stats(log.planning_times),
+            "planning_cpu_s": timing_stats(log.planning_cpu_times),
             "wall_time_s": wall_time,
         }
 

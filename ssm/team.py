@@ -32,6 +32,7 @@ class AgentPlan:
     plan: Plan
     group: tuple[int, ...]
     planning_time_s: float
+    planning_cpu_s: float  # CPU time of the planning thread (not inflated by other load)
     shared: bool  # the same joint plan as an agent planned before it in this round
     index: int  # this agent's place in ``group`` and in ``plan.paths``
 
@@ -53,7 +54,7 @@ class DistributedPlanning:
         """One planning round: ``state_of(a)`` is agent a's own subjective state (all agents'
         positions in it; only those in range are kept)."""
         groups = neighbours(positions, self.comm_range)
-        done: dict[object, tuple[Plan, float, Planner]] = {}
+        done: dict[object, tuple[Plan, float, float, Planner]] = {}
         out = []
         for a, group in enumerate(groups):
             state = state_of(a)
@@ -62,15 +63,16 @@ class DistributedPlanning:
             key = getattr(planner, "memo_key", lambda s: None)(state)
             shared = key is not None and key in done
             if shared:
-                plan, elapsed, source = done[key]
+                plan, elapsed, cpu, source = done[key]
                 planner.adopt(source)  # remember the plan as if it had computed it
             else:
-                c0 = time.perf_counter()
+                c0, cpu0 = time.perf_counter(), time.thread_time()
                 plan = planner.plan(state)
+                cpu = time.thread_time() - cpu0  # (inside the wall-time window)
                 elapsed = time.perf_counter() - c0
                 if key is not None:
-                    done[key] = (plan, elapsed, planner)
+                    done[key] = (plan, elapsed, cpu, planner)
             i = state.self_index
-            out.append(AgentPlan(plan.paths[i], plan, group, elapsed, shared, i))
+            out.append(AgentPlan(plan.paths[i], plan, group, elapsed, cpu, shared, i))
         return out
 

@@ -52,6 +52,7 @@ class _TeamRounds:
         for v, r in zip(self.vehicles, rounds):
             v.follow(r.path)
         times = [r.planning_time_s for r in rounds]
+        cpu = [r.planning_cpu_s for r in rounds]
         plan = Plan(
             tuple(r.path for r in rounds),
             float(np.mean([r.plan.value or 0.0 for r in rounds])),
@@ -65,6 +66,7 @@ class _TeamRounds:
         self.log.emit({
             "t": round(self.time, 6), "event": "replan", "trigger": trigger,
             "planning_time_s": float(np.mean(times)),  # what each agent spends planning
+            "planning_cpu_s": float(np.mean(cpu)),
             "agent_planning_time_s": times, "value": plan.value,
             "paths": [np.round(p.points, 3) for p in plan.paths], **plan.info,
         })

@@ -365,6 +365,10 @@ def test_team_mission_is_reproducible_from_its_seed():
     b = run_to_end(team_loop(50.0, seed=7, duration=20.0))
     np.testing.assert_array_equal(a.reward_hist, b.reward_hist)
     np.testing.assert_array_equal(a.track_hist, b.track_hist)
+    # each round logs what the agents' planners took, in CPU and in wall time
+    summary = a.summary(0.0)
+    assert summary["planning_cpu_s"]["count"] == summary["replans"] > 0
+    assert 0 < summary["planning_cpu_s"]["mean"] <= summary["planning_time_s"]["mean"] + 1e-5
 
 
 @pytest.mark.parametrize("agents", [1, 3])

@@ -47,6 +47,11 @@ def test_summary_agrees_with_the_trace_and_events(tmp_path):
     assert summary["detections"] == kinds.count("detection")
     assert summary["losses"] == kinds.count("loss")
     assert summary["replans"] == kinds.count("replan") == summary["planning_time_s"]["count"]
+    # the planner's CPU time: positive, never more than the wall time it took
+    replans = [e for e in events if e["event"] == "replan"]
+    assert all(0 < e["planning_cpu_s"] <= e["planning_time_s"] + 1e-5 for e in replans)
+    assert summary["planning_cpu_s"]["mean"] == pytest.approx(
+        np.mean([e["planning_cpu_s"] for e in replans]))
     # every change of a known flag in the trace is explained by an event at that time
     for lam in range(5):
         flags = [r[f"target{lam}_known"] for r in rows]
