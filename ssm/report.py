@@ -1,6 +1,7 @@
 """`ssm report`: tables of a results store -- means with 95 % confidence intervals per
 scenario cell and planner, the first planner against each other one paired on the same
-cases (and each level of a paired axis against its first), and pivot tables such as the thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
+cases (and each level of a paired axis against its first), and pivot tables such as the
+thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
 
 from __future__ import annotations
 
@@ -82,8 +83,8 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
                  b: Any) -> str:
     """Per cell of the other dimensions, level ``a`` of ``dim`` (a planner, or a value of a
     paired axis) minus level ``b`` on the cases both completed (they fly the same seed): the
-    mean difference with its Student-t 95 % interval, the same relative to b's mean over
-    those cases, and in how many pairs ``a`` scored higher."""
+    mean difference with its Student-t 95 % interval, the same relative to the size of b's
+    mean over those cases, and in how many pairs ``a`` scored higher."""
     dims = [x["name"] for x in exp["axes"] if x["name"] != dim]
     if dim != "planner":
         dims.append("planner")
@@ -104,7 +105,7 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
         est = mean_ci(diffs)
         ci = f"[{_fmt(est.low)}, {_fmt(est.high)}]" if est.n > 1 else "–"
         higher = f"{sum(d > 0 for d in diffs)} of {len(diffs)}"
-        base = sum(by_case[b][c] for c in cases) / len(cases)
+        base = abs(sum(by_case[b][c] for c in cases) / len(cases))  # keeps the sign of a − b
         rel = "–"
         if base != 0:
             rel = f"{100 * est.mean / base:+.1f} %"
