@@ -216,9 +216,12 @@ def cmd_report(args) -> int:
 
     path, exp, rows = _open_store(args.results)
     text = render_report(exp, rows)
-    (path.parent / "report.md").write_text(text)
+    # a sweep's folder holds one store; a named store file (docs/results/NAME.sqlite) gets a
+    # report of its own name, so that stores sharing a folder do not overwrite each other's
+    out = path.parent / ("report.md" if path.name == "results.sqlite" else f"{path.stem}.md")
+    out.write_text(text)
     print(text, end="")
-    print(f"\n(written to {path.parent / 'report.md'})")
+    print(f"\n(written to {out})")
     return EXIT_OK
 
 

@@ -139,12 +139,17 @@ def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     line = next(ln for ln in out.splitlines() if ln.startswith("| 5 | greedy | 3 |"))
     assert f"{est.mean:.4g}" in line and f"{est.low:.4g}" in line
     assert "mean planning time per plan" in out
-    assert (tmp_path / "r" / "report.md").exists()
+    assert (tmp_path / "r" / "report.md").read_text() in out
     assert main(["plot", str(tmp_path / "r")]) == 0
     png = tmp_path / "r" / "tiny.png"
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert main(["plot", str(tmp_path / "r"), "--figure", "nope"]) == 2
     assert "--figure 'nope' is not a figure" in capsys.readouterr().err
+    named = tmp_path / "named"  # a store file of its own name, as in docs/results
+    named.mkdir()
+    (tmp_path / "r" / "results.sqlite").rename(named / "tiny.sqlite")
+    assert main(["report", str(named / "tiny.sqlite")]) == 0
+    assert (named / "tiny.md").read_text() in capsys.readouterr().out
 
 
 def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
