@@ -17,10 +17,15 @@ def metric_value(row: ResultRow, metric: str) -> Any:
     return row.metrics.get(metric, row.timing.get(metric))
 
 
+def dimension_value(row: ResultRow, dim: str) -> Any:
+    """The row's planner, or its cell's label on axis ``dim``."""
+    return row.planner if dim == "planner" else row.cell.get(dim)
+
+
 def group(rows: list[ResultRow], dims: list[str]) -> dict[tuple, list[ResultRow]]:
     out: dict[tuple, list[ResultRow]] = defaultdict(list)
     for r in rows:
-        out[tuple(r.planner if d == "planner" else r.cell.get(d) for d in dims)].append(r)
+        out[tuple(dimension_value(r, d) for d in dims)].append(r)
     return out
 
 
@@ -94,7 +99,7 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
     for key in _ordered_keys(exp, dims):
         by_case: dict[Any, dict[int, float]] = {a: {}, b: {}}
         for r in groups.get(key, []):
-            side = r.planner if dim == "planner" else r.cell.get(dim)
+            side = dimension_value(r, dim)
             value = metric_value(r, metric)
             if side in by_case and r.status == "completed" and value is not None:
                 by_case[side][r.case] = float(value)

@@ -27,6 +27,7 @@ import numpy as np
 from ssm.belief import ProbabilityMaps, TargetTracks, degrade_function
 from ssm.grid import Grid, grid_for
 from ssm.planners import KnownTarget, Plan, PlanningState, make_planner
+from ssm.planners.base import timed_plan
 from ssm.recording import EventLog, TraceWriter, timing_stats, write_json
 from ssm.scenario import Scenario
 from ssm.sensor import sensor_for
@@ -304,10 +305,7 @@ class MissionLoop:
     def replan(self, trigger: str) -> Plan:
         """Plan from the current state and hand each vehicle its path."""
         state = self.planning_state(trigger)
-        c0, cpu0 = wallclock.perf_counter(), wallclock.thread_time()
-        plan = self.planner.plan(state)
-        cpu = wallclock.thread_time() - cpu0  # (inside the wall-time window)
-        elapsed = wallclock.perf_counter() - c0
+        plan, elapsed, cpu = timed_plan(self.planner, state)
         if len(plan.paths) != len(self.vehicles):
             raise RuntimeError(
                 f"planner returned {len(plan.paths)} paths for {len(self.vehicles)} agents"

@@ -12,14 +12,13 @@ that separate instances agree.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ssm.communication import neighbours
-from ssm.planners.base import Plan, Planner, PlanningState
+from ssm.planners.base import Plan, Planner, PlanningState, timed_plan
 from ssm.vehicle import WaypointPath
 
 
@@ -66,10 +65,7 @@ class DistributedPlanning:
                 plan, elapsed, cpu, source = done[key]
                 planner.adopt(source)  # remember the plan as if it had computed it
             else:
-                c0, cpu0 = time.perf_counter(), time.thread_time()
-                plan = planner.plan(state)
-                cpu = time.thread_time() - cpu0  # (inside the wall-time window)
-                elapsed = time.perf_counter() - c0
+                plan, elapsed, cpu = timed_plan(planner, state)
                 if key is not None:
                     done[key] = (plan, elapsed, cpu, planner)
             i = state.self_index

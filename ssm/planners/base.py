@@ -7,6 +7,7 @@ hands it to the planner, which returns one waypoint path per agent.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -83,6 +84,16 @@ class Plan:
 
 class Planner(Protocol):
     def plan(self, state: PlanningState) -> Plan: ...
+
+
+def timed_plan(planner: Planner, state: PlanningState) -> tuple[Plan, float, float]:
+    """``planner.plan(state)`` with the wall time and the calling thread's CPU time it took
+    (s). The CPU window lies inside the wall one, so the CPU time never exceeds the wall time
+    by more than the clocks' resolution."""
+    c0, cpu0 = time.perf_counter(), time.thread_time()
+    plan = planner.plan(state)
+    cpu = time.thread_time() - cpu0
+    return plan, time.perf_counter() - c0, cpu
 
 
 def path_through(start: np.ndarray, cells: list[int], grid: Grid, speed: float) -> WaypointPath:
