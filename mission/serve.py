@@ -663,7 +663,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--vehicle",
         default="dubins",
-        help="which aircraft: 'dubins' (default) or, once available, 'jsbsim:MODEL'",
+        help="which aircraft: 'dubins' (default) or 'jsbsim:MODEL' (a model of aircraft/, docs/aircraft.md)",
     )
     p.add_argument(
         "--connect",

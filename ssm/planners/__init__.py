@@ -295,9 +295,10 @@ def check_planner_params(name: str, params: dict, agents: int = 1) -> None:
     """Rules that tie several ``[planner]`` keys of planner ``name`` (ConfigError)."""
     spec = PLANNERS[name]
     if spec.single_agent and agents != 1:
+        team = ", ".join(sorted(n for n, s in PLANNERS.items() if not s.single_agent))
         raise ConfigError(
             f"planner.name = '{name}' plans for one UAV but agents.count = {agents}; allowed: "
-            "agents.count = 1, or a multi-agent planner (greedy, lawnmower)"
+            f"agents.count = 1, or a multi-agent planner ({team})"
         )
     if spec.check is not None:
         spec.check(params)

@@ -355,4 +355,7 @@ def test_single_agent_planner_refuses_several_agents(tmp_path, capsys):
     p = tmp_path / "many.toml"
     p.write_text(text)
     assert main(["check", str(p)]) == 2
-    assert "plans for one UAV but agents.count = 3" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "plans for one UAV but agents.count = 3" in err
+    # the allowed alternatives are every planner that plans for several agents
+    assert "a multi-agent planner (cooperative, greedy, lawnmower, noncooperative)" in err
