@@ -135,6 +135,15 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
     x_hat: dict[int, int] = {}  # target -> cell of its last (re)detection, as the loop does
     windows: list[Window] = []
     times = [float(e["t"]) for e in replans] + [end]
+    # which agents planned at each replan: a team under a limited range replans agent by
+    # agent, the others flying on (no "planned": every agent planned)
+    planned = [set(rp.get("planned", range(n_agents))) for rp in replans]
+    until = {}  # (replan, agent) -> when that agent's plan is replaced
+    for a in range(n_agents):
+        nxt = end
+        for i in range(len(replans) - 1, -1, -1):
+            if a in planned[i]:
+                until[i, a], nxt = nxt, times[i]
     it = iter(events)
     for i, rp in enumerate(replans):
         for ev in it:  # detections at or before this replan set x_hat
@@ -147,8 +156,10 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
                 x_hat.pop(int(ev["target"]), None)
         monitors = rp.get("monitors") or [[] for _ in rp["paths"]]
         for a, pts in enumerate(rp["paths"]):
+            if a not in planned[i]:
+                continue
             cells = [x_hat[t] for t in monitors[a] if t in x_hat] if a < len(monitors) else []
-            windows.append(Window(a, times[i], times[i + 1], np.asarray(pts, float), cells))
+            windows.append(Window(a, times[i], until[i, a], np.asarray(pts, float), cells))
     beliefs = folder / "beliefs.npz"
     if beliefs.is_file():  # P_u at each replan: coverage in probability mass too
         with np.load(beliefs) as b:

@@ -135,7 +135,7 @@ def export(args: argparse.Namespace) -> Path:
             )
         chosen = [plans[k]]
     else:
-        chosen = plans
+        chosen = plans_of(plans, args.agent)
     agent_plans = [np.asarray(p["paths"][args.agent], dtype=float) for p in chosen]
     route = agent_plans[0] if len(chosen) == 1 else flown_route(chosen, args.agent, speed)
     out = args.out or _default_out(src, args)
@@ -236,7 +236,8 @@ def _check_plan(ev: dict[str, Any], where: str) -> dict[str, Any]:
         if arr.ndim != 2 or arr.shape[1:] != (2,) or len(arr) < 1 or not np.all(np.isfinite(arr)):
             raise ExportError(f"{where}: path of agent {a} must be a list of [x, y] numbers")
         out.append(arr)
-    return {"t": float(ev.get("t", 0.0)), "paths": out}
+    # a team under a limited range replans agent by agent: "planned" names who planned
+    return {"t": float(ev.get("t", 0.0)), "paths": out, "planned": ev.get("planned")}
 
 
 def _scenario_meta(source: Any, summary: dict[str, Any]) -> dict[str, Any]:
@@ -290,6 +291,12 @@ def georeference(args: argparse.Namespace, scenario) -> GeoReference:
     if args.heading is not None:
         d[3] = args.heading
     return GeoReference(*d)
+
+
+def plans_of(plans: list[dict[str, Any]], agent: int) -> list[dict[str, Any]]:
+    """The replans at which ``agent`` planned: a team under a limited range replans agent by
+    agent (``planned``), and an agent that did not plan flew on along its previous path."""
+    return [p for p in plans if p.get("planned") is None or agent in p["planned"]]
 
 
 def flown_route(plans: list[dict[str, Any]], agent: int, speed: float) -> np.ndarray:

@@ -71,6 +71,8 @@ class SubjectiveStates:
         self.comm_range = comm_range
         self.pseudo_maps = ProbabilityMaps(table, n_targets)
         self.pseudo_tracks = TargetTracks(n_targets, grid, loss_threshold)
+        # each agent's own detections and losses of the last step (its contingencies)
+        self.agent_events: list[list[TrackEvent]] = [[] for _ in range(n_agents)]
         if math.isinf(comm_range):
             self.maps = [self.pseudo_maps] * n_agents
             self.tracks = [self.pseudo_tracks] * n_agents
@@ -100,15 +102,18 @@ class SubjectiveStates:
 
     def update(self, t: float, measurements: list[Measurement], positions: np.ndarray,
                sensor: SensorModel) -> list[TrackEvent]:
-        """Apply one step's measurements; return the pseudo agent's events (the mission's)."""
+        """Apply one step's measurements; return the pseudo agent's events (the mission's).
+        Each agent's own events are in ``agent_events``."""
         delta, cells, reports = combine(measurements)
         self.pseudo_maps.correct(delta, reports, sensor)
         events = self.pseudo_tracks.update(t, reports, cells, self.pseudo_maps)
-        if not self.shared:
+        if self.shared:
+            self.agent_events = [events] * len(self.maps)
+        else:
             for a, group in enumerate(neighbours(positions, self.comm_range)):
                 d, c, r = combine([measurements[b] for b in group])
                 self.maps[a].correct(d, r, sensor)
-                self.tracks[a].update(t, r, c, self.maps[a])
+                self.agent_events[a] = self.tracks[a].update(t, r, c, self.maps[a])
         return events
 
     def _distinct(self):

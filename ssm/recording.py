@@ -113,8 +113,11 @@ class EventLog:
         elif kind == "replan":
             r = event["trigger"]
             self.replan_triggers[r] = self.replan_triggers.get(r, 0) + 1
-            self.planning_times.append(event["planning_time_s"])
-            self.planning_cpu_times.append(event["planning_cpu_s"])
+            # a team round: one entry per agent that planned (the thesis's time per plan)
+            self.planning_times += event.get("agent_planning_time_s",
+                                             [event["planning_time_s"]])
+            self.planning_cpu_times += event.get("agent_planning_cpu_s",
+                                                 [event["planning_cpu_s"]])
         if self._f is not None:
             self._f.write(json.dumps(event, default=_jsonable) + "\n")
 

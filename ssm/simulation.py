@@ -217,6 +217,11 @@ class MissionLoop:
         events = self._sense(t)
         self._emit_all(events)
         self._record()
+        return self._trigger(t, events)
+
+    def _trigger(self, t: float, events: list[dict[str, Any]]) -> str | None:
+        """Section 4.5.1's replanning rule: a contingency (a detection or a loss; a
+        re-detection is not one), or T_p since the last plan."""
         contingency = next((e["event"] for e in events if e["event"] != "redetection"), None)
         if contingency is not None:
             return contingency

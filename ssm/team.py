@@ -48,14 +48,16 @@ class DistributedPlanning:
         self.planners = list(planners)
         self.comm_range = comm_range
 
-    def plan(self, positions: np.ndarray, state_of: Callable[[int], PlanningState]
-             ) -> list[AgentPlan]:
-        """One planning round: ``state_of(a)`` is agent a's own subjective state (all agents'
-        positions in it; only those in range are kept)."""
+    def plan(self, positions: np.ndarray, state_of: Callable[[int], PlanningState],
+             agents: Sequence[int] | None = None) -> dict[int, AgentPlan]:
+        """One planning round of ``agents`` (default: every agent), by agent:
+        ``state_of(a)`` is agent a's own subjective state (all agents' positions in it; only
+        those in range are kept)."""
         groups = neighbours(positions, self.comm_range)
         done: dict[object, tuple[Plan, float, float, Planner]] = {}
-        out = []
-        for a, group in enumerate(groups):
+        out = {}
+        for a in range(len(groups)) if agents is None else agents:
+            group = groups[a]
             state = state_of(a)
             state = state.restricted_to(group) if len(group) < state.n_agents else state
             planner = self.planners[a]
@@ -69,6 +71,6 @@ class DistributedPlanning:
                 if key is not None:
                     done[key] = (plan, elapsed, cpu, planner)
             i = state.self_index
-            out.append(AgentPlan(plan.paths[i], plan, group, elapsed, cpu, shared, i))
+            out[a] = AgentPlan(plan.paths[i], plan, group, elapsed, cpu, shared, i)
         return out
 

@@ -19,7 +19,7 @@ from ssm.communication import SubjectiveStates, combine, measure_each, neighbour
 from ssm.planners import make_planner
 from ssm.planners.base import Plan
 from ssm.simulation import EvasiveMissionLoop, MissionLoop
-from ssm.team import DistributedPlanning
+from ssm.team import AgentPlan, DistributedPlanning
 
 TEAM_PLANNERS = ("cooperative", "noncooperative")
 
@@ -46,28 +46,36 @@ class _TeamRounds:
             if hasattr(p, "own_only"):
                 p.own_only = True  # each agent plans only for itself
         self.team = DistributedPlanning(self.planners, s.agents.comm_range)
+        self.agent_plans: list[AgentPlan | None] = [None] * s.agents.count
+        self.agent_t_plan = np.zeros(s.agents.count)  # when each agent last planned
 
-    def _plan_round(self, trigger: str, state_of) -> Plan:
-        rounds = self.team.plan(self.poses[:, :2], state_of)
-        for v, r in zip(self.vehicles, rounds):
-            v.follow(r.path)
-        times = [r.planning_time_s for r in rounds]
-        cpu = [r.planning_cpu_s for r in rounds]
+    def _plan_round(self, trigger: str, state_of, agents: list[int] | None = None) -> Plan:
+        """``agents`` (default: all) plan from their own states; the others keep flying
+        what they planned last."""
+        fresh = self.team.plan(self.poses[:, :2], state_of, agents)
+        for a, r in fresh.items():
+            self.vehicles[a].follow(r.path)
+            self.agent_plans[a] = r
+            self.agent_t_plan[a] = self.time
+        rounds = self.agent_plans
+        times = [r.planning_time_s for r in fresh.values()]
+        cpu = [r.planning_cpu_s for r in fresh.values()]
         plan = Plan(
             tuple(r.path for r in rounds),
             float(np.mean([r.plan.value or 0.0 for r in rounds])),
             {"groups": [list(r.group) for r in rounds], "shared": [r.shared for r in rounds],
              "monitors": [r.own("monitors") for r in rounds],
-             "cells": [r.own("cells") for r in rounds]},
+             "cells": [r.own("cells") for r in rounds],
+             "planned": sorted(fresh)},  # the agents that planned (the others keep their paths)
         )
         self.plan, self.t_plan = plan, self.time
         if hasattr(self, "tracks"):  # random targets: the pseudo agent's P_u
             self._log_belief(self.maps.unknown_map(self.tracks.known))
         self.log.emit({
             "t": round(self.time, 6), "event": "replan", "trigger": trigger,
-            "planning_time_s": float(np.mean(times)),  # what each agent spends planning
+            "planning_time_s": float(np.mean(times)),  # what each planning agent spends
             "planning_cpu_s": float(np.mean(cpu)),
-            "agent_planning_time_s": times, "value": plan.value,
+            "agent_planning_time_s": times, "agent_planning_cpu_s": cpu, "value": plan.value,
             "paths": [np.round(p.points, 3) for p in plan.paths], **plan.info,
         })
         return plan
@@ -98,11 +106,35 @@ class TeamMissionLoop(_TeamRounds, MissionLoop):
         inside = self.grid.in_footprint(self.true_cells, agent_cells)
         return self._event_records(t, events, agent_cells, inside)
 
+    def _trigger(self, t: float, events: list[dict[str, Any]]) -> str | None:
+        """Under a limited range each agent replans on the contingencies of its *own* state
+        (its and its neighbours' current measurements) or T_p after its own last plan; the
+        pseudo agent only scores (section 6.5; docs/decisions.md D50). With an unlimited
+        range every state is the pseudo agent's, so all agents replan together (section
+        6.4.1.1), as one agent does."""
+        self._due = None
+        if self.states.shared:
+            return super()._trigger(t, events)
+        period = self.scenario.planner.replan_period - 1e-9
+        due: dict[int, str] = {}
+        for a, own in enumerate(self.states.agent_events):
+            kind = next((e.kind for e in own if e.kind != "redetection"), None)
+            if kind is None and t - self.agent_t_plan[a] >= period:
+                kind = "period"
+            if kind is not None:
+                due[a] = kind
+        if not due:
+            return None
+        self._due = sorted(due)
+        return next((k for k in due.values() if k != "period"), "period")
+
     def replan(self, trigger: str) -> Plan:
+        agents, self._due = getattr(self, "_due", None), None
         return self._plan_round(
             trigger,
             lambda a: self.planning_state(trigger, self.states.maps[a], self.states.tracks[a],
-                                          self_index=a))
+                                          self_index=a),
+            agents)
 
 
 class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):

@@ -114,7 +114,10 @@ class NonCooperativePlanner:
     policy for random targets, the dynamic guaranteed search for evasive ones). With
     ``own_only`` (the distributed team loop) only the planning agent (``state.self_index``)
     plans and the other entries hold the agents where they are; otherwise (one shared
-    state, e.g. evasive targets) every agent's own plan is made in turn."""
+    state, e.g. evasive targets) every agent's own plan is made in turn. The single-UAV
+    planners are kept by mission id, not by place in the state: under a limited range the
+    state holds only the agents in range, so an agent's place in it changes with its
+    neighbours, and its planner must keep its own previous plan (the warm start)."""
 
     name = "noncooperative"
 
@@ -129,10 +132,11 @@ class NonCooperativePlanner:
         paths = [_hold(state.positions[a], state.speed) for a in range(state.n_agents)]
         info: dict = {"cells": [[] for _ in paths], "monitors": [[] for _ in paths]}
         value = 0.0
+        ids = state.agent_ids
         for a in agents:
-            if a not in self._single:
-                self._single[a] = self.make_single()
-            own = self._single[a].plan(replace(state, self_index=a).restricted_to((a,)))
+            if ids[a] not in self._single:
+                self._single[ids[a]] = self.make_single()
+            own = self._single[ids[a]].plan(replace(state, self_index=a).restricted_to((a,)))
             paths[a] = own.paths[0]
             value += own.value or 0.0
             for key in ("cells", "monitors"):

@@ -327,6 +327,7 @@ def test_full_communication_every_agent_holds_the_pseudo_state_and_shares_the_pl
     assert loop.states.maps[0] is loop.states.maps[2] is loop.states.pseudo_maps
     assert loop.plan.info["shared"] == [False, True, True]  # computed once, same for all
     assert loop.plan.info["groups"] == [[0, 1, 2]] * 3
+    assert loop.plan.info["planned"] == [0, 1, 2]  # every agent replans at every round
     digests = {p.previous.digest() for p in loop.planners}
     assert len(digests) == 1  # every agent remembers the joint plan it flies a part of
 
@@ -360,6 +361,91 @@ def test_limited_range_states_diverge_and_the_reward_is_the_pseudo_agents():
     assert not np.allclose(loop.states.maps[0].p, loop.states.maps[1].p)
 
 
+def test_limited_range_each_agent_replans_on_its_own_state():
+    """Under L_c each agent replans when its *own* state meets a contingency (a target
+    becomes known or is lost in it) or T_p after its own last plan, never on what only the
+    pseudo agent saw; the others fly on (docs/decisions.md D50). The expected agents are
+    computed here from the states, not from the loop's events."""
+    loop = team_loop(30.0, duration=60.0)
+    loop.start()
+    last = np.zeros(3)
+    partial = pseudo_only = 0
+    while not loop.done:
+        before = [t.known.copy() for t in loop.states.tracks]
+        pseudo_before = loop.states.pseudo_tracks.known.copy()
+        paths = list(loop.plan.paths)
+        trigger = loop.step()
+        t = loop.time
+        expected = [a for a, tr in enumerate(loop.states.tracks)
+                    if (tr.known != before[a]).any() or t - last[a] >= 5.0 - 1e-9]
+        pseudo_changed = (loop.states.pseudo_tracks.known != pseudo_before).any()
+        pseudo_only += bool(pseudo_changed and not expected)
+        assert (trigger is not None) == bool(expected), (t, trigger, expected)
+        if trigger and not loop.done:
+            plan = loop.replan(trigger)
+            assert plan.info["planned"] == expected
+            for a in range(3):
+                if a not in expected:  # flies on: the same path object as before
+                    assert plan.paths[a] is paths[a]
+            last[expected] = t
+            partial += len(expected) < 3
+    assert partial > 0  # the test saw rounds where only some agents replanned
+    assert pseudo_only > 0  # and contingencies of the pseudo agent alone, which trigger nothing
+
+
+def test_limited_range_non_cooperative_agents_keep_their_own_planner():
+    """The baseline keeps each agent's single-UAV planner (and its warm start) by mission
+    id, whatever the agent's place among its neighbours."""
+    loop = team_loop(30.0, planner="noncooperative", duration=40.0)
+    loop.start()
+    moved = False  # an agent planned at another place than its id (a smaller group)
+    while not loop.done:
+        trigger = loop.step()
+        if trigger and not loop.done:
+            loop.replan(trigger)
+            moved |= any(r is not None and r.index != a
+                         for a, r in enumerate(loop.agent_plans))
+    assert moved
+    for a, planner in enumerate(loop.planners):
+        assert set(planner._single) == {a}
+
+
+@pytest.fixture(scope="module")
+def limited_range_run(tmp_path_factory):
+    from ssm.simulation import run_mission
+
+    out = tmp_path_factory.mktemp("team_run")
+    doc = apply_overrides(load_toml(CASE_STUDY), {
+        "agents.count": 3, "agents.comm_range": 30.0, "time.duration": 40.0,
+        "planner.name": "cooperative", "planner.iterations": 40, "planner.samples": 6,
+        "output.figures": False})
+    run_mission(scenario_from_dict(doc), seed=2, out_dir=out)
+    return out
+
+
+def test_a_run_replanned_agent_by_agent_is_re_flown_and_exported_per_agent(limited_range_run):
+    """``ssm fly`` and ``ssm export`` follow each agent from its own plan to its next one:
+    an agent that did not plan at a replan flies on along its previous path."""
+    import json
+
+    from flight.flyability import load_input
+    from mission.commands import plans_of
+
+    events = [json.loads(line) for line in
+              (limited_range_run / "events.jsonl").read_text().splitlines()]
+    replans = [e for e in events if e["event"] == "replan"]
+    assert any(len(e["planned"]) < 3 for e in replans)
+    inp = load_input(limited_range_run)
+    end = json.loads((limited_range_run / "summary.json").read_text())["sim_time_s"]
+    for a in range(3):
+        own = [e["t"] for e in replans if a in e["planned"]]
+        wins = [w for w in inp.windows if w.agent == a]
+        assert [w.t0 for w in wins] == own
+        assert [w.t1 for w in wins] == [*own[1:], end]  # back to back, none repeated
+        assert [p["t"] for p in plans_of(replans, a)] == own
+    assert plans_of([{"t": 0.0, "paths": []}], 2) == [{"t": 0.0, "paths": []}]  # older runs
+
+
 def test_team_mission_is_reproducible_from_its_seed():
     a = run_to_end(team_loop(50.0, seed=7, duration=20.0))
     b = run_to_end(team_loop(50.0, seed=7, duration=20.0))
@@ -367,7 +453,8 @@ def test_team_mission_is_reproducible_from_its_seed():
     np.testing.assert_array_equal(a.track_hist, b.track_hist)
     # each round logs what the agents' planners took, in CPU and in wall time
     summary = a.summary(0.0)
-    assert summary["planning_cpu_s"]["count"] == summary["replans"] > 0
+    # one entry per agent's plan: the agents that planned in each round
+    assert summary["replans"] < summary["planning_cpu_s"]["count"] <= 3 * summary["replans"]
     assert 0 < summary["planning_cpu_s"]["mean"] <= summary["planning_time_s"]["mean"] + 1e-5
 
 
