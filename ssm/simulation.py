@@ -493,19 +493,18 @@ class EvasiveMissionLoop(MissionLoop):
         self.maps.predict(k)
         self._emit_all(self._sense(k))
         self._record()
-        s = k - self.step_plan
-        expected = (self.predicted[s - 1] if s <= len(self.predicted)
-                    else np.zeros_like(self.seen))
-        trigger = None
-        if (self.seen & ~expected).any():
-            trigger = "detection"  # unpredicted: seen although its map was not pushed to clear
-        elif (~self.seen & expected).any():
-            trigger = "evasion"  # unpredicted: not seen although the plan cleared its map
-        elif t - self.t_plan >= self.scenario.planner.replan_period - 1e-9:
-            trigger = "horizon"
+        trigger = self._replan_trigger(k, t)
         if k in self.snap_steps and trigger is None:
             self._snapshot()
         return trigger
+
+    def _replan_trigger(self, k: int, t: float) -> str | None:
+        """Section 5.6.1's replanning rule at step ``k``: an unpredicted detection or evasion
+        (against what the plan predicted, :func:`ssm.occupancy.predicted_seen`), or T_p
+        since the last plan."""
+        return unpredicted(self.seen, self.predicted, k - self.step_plan) or (
+            "horizon" if t - self.t_plan >= self.scenario.planner.replan_period - 1e-9
+            else None)
 
     def _sense(self, k: int) -> list[dict[str, Any]]:
         from ssm.sensor import NOT_SEEN
@@ -564,14 +563,20 @@ class EvasiveMissionLoop(MissionLoop):
 
     def _after_plan(self, plan: Plan) -> None:
         """What a new plan changes: the predicted detections and the evaders' foresight."""
-        from ssm.occupancy import planned_cells, predicted_seen
+        from ssm.occupancy import predicted_seen
 
-        cells = planned_cells(self.grid, plan.paths, self.dt, self.horizon_steps)
+        cells = self._pursuer_cells(plan)
         self.step_plan = self.step_index
         self.predicted = predicted_seen(self.maps, cells, self.step_index)
         self.evaders.set_pursuer_plan(self.step_index, cells)
         if self.step_index in self.snap_steps and self.step_index > 0:
             self._snapshot()
+
+    def _pursuer_cells(self, plan: Plan) -> np.ndarray:
+        """The pursuers' cells at the next H steps (what the foresight evaders know)."""
+        from ssm.occupancy import planned_cells
+
+        return planned_cells(self.grid, plan.paths, self.dt, self.horizon_steps)
 
     def _snapshot(self) -> None:
         k = self.step_index
@@ -638,6 +643,18 @@ class EvasiveMissionLoop(MissionLoop):
             self.e_hist[:last].astype(float), self.seen_hist[:last], self.reward_hist[:last],
             snapshot, record,
         )
+
+
+def unpredicted(seen: np.ndarray, predicted: np.ndarray, s: int) -> str | None:
+    """``"detection"`` if a target is seen that the plan did not predict to be seen at its
+    step ``s`` (its map not pushed to clear), ``"evasion"`` if one predicted to be seen is
+    not, else None (section 5.6.1)."""
+    expected = predicted[s - 1] if 1 <= s <= len(predicted) else np.zeros_like(seen)
+    if (seen & ~expected).any():
+        return "detection"
+    if (~seen & expected).any():
+        return "evasion"
+    return None
 
 
 def run_mission(

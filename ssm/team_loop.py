@@ -10,15 +10,18 @@ moving targets (:class:`TeamMissionLoop`), occupancy maps for evasive ones
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ssm.communication import SubjectiveStates, combine, measure_each, neighbours
+from ssm.occupancy import planned_cells, predicted_seen
 from ssm.planners import make_planner
 from ssm.planners.base import Plan
-from ssm.simulation import EvasiveMissionLoop, MissionLoop
+from ssm.sensor import NOT_SEEN
+from ssm.simulation import EvasiveMissionLoop, MissionLoop, unpredicted
 from ssm.team import AgentPlan, DistributedPlanning
 
 TEAM_PLANNERS = ("cooperative", "noncooperative")
@@ -48,6 +51,16 @@ class _TeamRounds:
         self.team = DistributedPlanning(self.planners, s.agents.comm_range)
         self.agent_plans: list[AgentPlan | None] = [None] * s.agents.count
         self.agent_t_plan = np.zeros(s.agents.count)  # when each agent last planned
+        self.agent_step_plan = np.zeros(s.agents.count, dtype=np.int64)  # and at which step
+        self._due: list[int] | None = None  # the agents the last step's trigger is for
+
+    def _due_agents(self, due: dict[int, str]) -> str | None:
+        """Remember which agents are due to replan; the round's trigger (a contingency
+        before a period)."""
+        self._due = sorted(due) or None
+        periodic = ("period", "horizon")
+        return next((k for k in due.values() if k not in periodic),
+                    next(iter(due.values()), None))
 
     def _plan_round(self, trigger: str, state_of, agents: list[int] | None = None) -> Plan:
         """``agents`` (default: all) plan from their own states; the others keep flying
@@ -57,6 +70,7 @@ class _TeamRounds:
             self.vehicles[a].follow(r.path)
             self.agent_plans[a] = r
             self.agent_t_plan[a] = self.time
+            self.agent_step_plan[a] = self.step_index
         rounds = self.agent_plans
         times = [r.planning_time_s for r in fresh.values()]
         cpu = [r.planning_cpu_s for r in fresh.values()]
@@ -123,13 +137,10 @@ class TeamMissionLoop(_TeamRounds, MissionLoop):
                 kind = "period"
             if kind is not None:
                 due[a] = kind
-        if not due:
-            return None
-        self._due = sorted(due)
-        return next((k for k in due.values() if k != "period"), "period")
+        return self._due_agents(due)
 
     def replan(self, trigger: str) -> Plan:
-        agents, self._due = getattr(self, "_due", None), None
+        agents, self._due = self._due, None
         return self._plan_round(
             trigger,
             lambda a: self.planning_state(trigger, self.states.maps[a], self.states.tracks[a],
@@ -143,7 +154,13 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
 
     def __init__(self, scenario, **kwargs: Any) -> None:
         super().__init__(scenario, **kwargs)
-        self.agent_maps = [self.maps.copy() for _ in range(scenario.agents.count)]
+        m, n = scenario.agents.count, scenario.targets.count
+        self.agent_maps = [self.maps.copy() for _ in range(m)]
+        self.limited = not math.isinf(scenario.agents.comm_range)
+        # under a limited range, each pursuer's own view: the targets its group's reports saw
+        # this step, and what its last plan predicted it would see (section 5.6.1, D50)
+        self.agent_seen = np.zeros((m, n), dtype=bool)
+        self.agent_predicted = [np.zeros((0, n), dtype=bool) for _ in range(m)]
         self._make_team()
 
     def _measure(self, k: int):
@@ -155,13 +172,56 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
                 self.agent_maps[a].predict(k)  # the pseudo agent's maps: in step()
             d, _, r = combine([ms[b] for b in group])
             self.agent_maps[a].correct(d, r)
+            self.agent_seen[a] = r != NOT_SEEN
         delta, _, reports = combine(ms)
         inside = grid.in_footprint(self.true_cells, agent_cells)
         return agent_cells, delta, inside, reports
 
+    def _replan_trigger(self, k: int, t: float) -> str | None:
+        """Under a limited range each pursuer replans on what its own view did not predict
+        (an unpredicted detection or evasion among its group's reports) or T_p after its
+        own last plan (D50); with an unlimited range all replan together on the mission's."""
+        self._due = None
+        if not self.limited:
+            return super()._replan_trigger(k, t)
+        period = self.scenario.planner.replan_period - 1e-9
+        due: dict[int, str] = {}
+        for a in range(len(self.agent_maps)):
+            kind = unpredicted(self.agent_seen[a], self.agent_predicted[a],
+                               k - int(self.agent_step_plan[a]))
+            if kind is None and t - self.agent_t_plan[a] >= period:
+                kind = "horizon"
+            if kind is not None:
+                due[a] = kind
+        return self._due_agents(due)
+
     def replan(self, trigger: str) -> Plan:
+        agents, self._due = self._due, None
         plan = self._plan_round(
             trigger,
-            lambda a: replace(self.planning_state(trigger, self.agent_maps[a]), self_index=a))
+            lambda a: replace(self.planning_state(trigger, self.agent_maps[a]), self_index=a),
+            agents)
         self._after_plan(plan)
+        if self.limited:
+            for a in range(len(self.agent_maps)) if agents is None else agents:
+                self.agent_predicted[a] = self._own_prediction(a)
         return plan
+
+    def _own_prediction(self, a: int) -> np.ndarray:
+        """What pursuer a's new plan predicts its group will see at each step, on its own
+        maps: the joint plan it made for its group (cooperative), or its own path (it
+        ignores the others' intentions)."""
+        r = self.agent_plans[a]
+        paths = r.plan.paths if self.scenario.planner.name == "cooperative" else (r.path,)
+        cells = planned_cells(self.grid, paths, self.dt, self.horizon_steps)
+        return predicted_seen(self.agent_maps[a], cells, self.step_index)
+
+    def _pursuer_cells(self, plan: Plan) -> np.ndarray:
+        """The pursuers' cells at the next H steps, each along the path it flies: a pursuer
+        that did not replan in this round is part-way along its earlier one."""
+        k, h = self.step_index, self.horizon_steps
+        cols = []
+        for a, r in enumerate(self.agent_plans):
+            flown = k - int(self.agent_step_plan[a])
+            cols.append(planned_cells(self.grid, [r.path], self.dt, flown + h)[flown:, 0])
+        return np.stack(cols, axis=1)

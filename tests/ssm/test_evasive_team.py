@@ -66,18 +66,48 @@ def test_limited_range_pursuers_keep_their_own_maps_and_the_pseudo_agent_scores(
                                             "time.duration": 20.0}), seed=5)
     assert isinstance(loop, TeamEvasiveMissionLoop)
     loop.start()
-    diverged = False
+    diverged = small = False
     while not loop.done:
         trigger = loop.step()
         if trigger and not loop.done:
             loop.replan(trigger)
+            small |= any(len(g) < 3 for g in loop.plan.info["groups"])
         own = [m.maps for m in loop.agent_maps]
         diverged |= any(not np.array_equal(o, loop.maps.maps) for o in own)
         # every pursuer's map holds the pseudo agent's (it saw less, so it rules out less)
         assert all((o | loop.maps.maps).sum() == o.sum() for o in own)
         assert loop.reward_hist[loop.step_index] == -loop.maps.uncertainty().sum()
     assert diverged
-    assert any(len(g) < 3 for g in loop.plan.info["groups"])
+    assert small  # some pursuer planned with fewer than all
+
+
+def test_limited_range_pursuers_replan_one_by_one_and_the_evaders_still_know_every_plan():
+    """Under L_c each pursuer replans on its own view (D50): some rounds replan only some
+    pursuers, the others fly on along their paths, and the foresight evaders' knowledge of
+    every pursuer's future cells stays exact (checked against where the kinematic vehicles
+    really are), including for pursuers part-way along an earlier path."""
+    for planner in ("cooperative", "noncooperative"):
+        loop = MissionLoop(load_scenario(CASE, {**FAST, "planner.name": planner,
+                                                "agents.comm_range": 30.0,
+                                                "time.duration": 40.0}), seed=4)
+        loop.start()
+        partial = checked = 0
+        while not loop.done:
+            paths = list(loop.plan.paths)
+            trigger = loop.step()
+            ev = loop.evaders
+            s = loop.step_index - ev._t_plan
+            if 1 <= s <= len(ev._pursuer):
+                actual = loop.grid.cells_at(loop.poses[:, :2])
+                np.testing.assert_array_equal(np.sort(ev._pursuer[s - 1]), np.sort(actual))
+                checked += 1
+            if trigger and not loop.done:
+                plan = loop.replan(trigger)
+                planned = plan.info["planned"]
+                partial += len(planned) < 3
+                for a in set(range(3)) - set(planned):
+                    assert plan.paths[a] is paths[a]
+        assert partial > 0 and checked > 100, (planner, partial, checked)
 
 
 def test_pursuers_sharing_a_joint_plan_fly_as_if_each_had_computed_it():
