@@ -180,5 +180,6 @@ class JointDynamicPlanner(JointMemory):
             cells.append([int(model.cand_cell[c]) for c in seq])
         self.remember(state, model, flown)
         info: dict[str, Any] = {"cells": cells, "planner": self.name,
-                                "independent_value": objective(alone)}
+                                "independent_value": objective(alone),
+                                "independent_candidates": [[int(c) for c in s] for s in alone]}
         return Plan(tuple(paths), float(value), info)

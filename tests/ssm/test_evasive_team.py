@@ -5,12 +5,14 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ssm.planners.dynamic import DynamicObjective, DynamicPlanner, JointDynamicPlanner
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import Schedule
 from ssm.scenario import load_scenario
 from ssm.simulation import EvasiveMissionLoop, MissionLoop
+from ssm.vehicle import WaypointPath
 from tests.ssm._missions import run_to_end
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -40,6 +42,41 @@ def test_joint_plan_is_never_worse_than_the_pursuers_planning_alone():
     state = loop.planning_state("test")
     plan = JointDynamicPlanner(Schedule(200, 5.0, 0.05), np.random.default_rng(2)).plan(state)
     assert plan.value >= plan.info["independent_value"]
+
+
+@pytest.mark.parametrize(("seed", "steps"), [(3, 40), (6, 90), (9, 140), (12, 60)])
+def test_theorem_6_2_for_evasive_targets_on_an_independent_evaluation(seed, steps):
+    """Theorem 6.2 with evasive targets: the joint fixed paths are worth at least the
+    pursuers' own single-pursuer paths flown together (their footprints' union clearing the
+    maps, no area counted twice). Both are valued here by the set-based occupancy evolution
+    of :mod:`ssm.occupancy` (not the planner's compiled kernel) along the paths as flown,
+    which must also give the values the planner reports."""
+    from ssm.occupancy import path_value, planned_cells, uncertainty_trajectory
+
+    loop = MissionLoop(load_scenario(CASE, {**FAST, "time.duration": 40.0}), seed=seed)
+    loop.start()
+    for _ in range(steps):
+        if (trigger := loop.step()) and not loop.done:
+            loop.replan(trigger)
+    state = loop.planning_state("test")
+    plan = JointDynamicPlanner(Schedule(2000, 0.3, 0.003), np.random.default_rng(seed),
+                               independent=Schedule(300, 0.3, 0.003)).plan(state)
+    model = PlanModel.from_state(state, 0.0, agents=(0, 1, 2))
+    horizon = round(state.horizon / state.dt)
+
+    def value(paths):
+        cells = planned_cells(state.grid, paths, state.dt, horizon)
+        return path_value(uncertainty_trajectory(state.maps, cells, state.step), state.dt,
+                          state.horizon)
+
+    alone = []
+    for a, seq in enumerate(plan.info["independent_candidates"]):
+        solo = model.for_agent(a)
+        pts, _, _ = solo.vertices(np.array(seq, dtype=np.int64))
+        alone.append(WaypointPath(np.vstack([[solo.x0, solo.y0], pts]), state.speed))
+    assert value(plan.paths) == pytest.approx(plan.value, abs=1e-9)
+    assert value(alone) == pytest.approx(plan.info["independent_value"], abs=1e-9)
+    assert value(plan.paths) >= value(alone)
 
 
 def test_joint_objective_of_identical_routes_is_the_single_pursuers():
