@@ -62,7 +62,9 @@ class CooperativePlanner(JointMemory):
         starts = [[model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]]
         starts += self.warm_starts(state, model)
         alone = None
-        if self.independent_start:  # Theorem 6.2: never worse than planning alone
+        # Theorem 6.2: never worse than planning alone. An agent alone in range (a limited
+        # L_c) has no one to plan with: the joint search is then its own search already.
+        if self.independent_start and len(agents) > 1:
             alone = independent_sequences(model, self.independent, mode, uniforms)
             starts.append(alone)
         start = max(starts, key=lambda seqs: model.joint_value(seqs, mode, uniforms))

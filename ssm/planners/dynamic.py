@@ -162,13 +162,16 @@ class JointDynamicPlanner(JointMemory):
         step = getattr(state, "step", 0)
         objective = DynamicObjective(model, maps, step)
         alone = []
-        for a in agents:  # each pursuer's own best route, as if it were alone
+        # each pursuer's own best route, as if it were alone; a pursuer alone in range (a
+        # limited L_c) has no one to plan with, and the joint search is its own search
+        for a in agents if len(agents) > 1 else ():
             solo = model.for_agent(a)
             (seq,), _ = DynamicObjective(solo, maps, step).anneal([solo.nearest_tour()],
                                                                   self.independent)
             alone.append(seq)
         tours = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]
-        start = max([tours, *self.warm_starts(state, model), alone], key=objective)
+        starts = [tours, *self.warm_starts(state, model)] + ([alone] if alone else [])
+        start = max(starts, key=objective)
         seqs, value = objective.anneal(start, self.schedule)
         paths, cells, flown = [], [], []
         for a, seq in enumerate(seqs):
@@ -179,7 +182,8 @@ class JointDynamicPlanner(JointMemory):
             paths.append(WaypointPath(np.vstack([[solo.x0, solo.y0], pts]), state.speed))
             cells.append([int(model.cand_cell[c]) for c in seq])
         self.remember(state, model, flown)
-        info: dict[str, Any] = {"cells": cells, "planner": self.name,
-                                "independent_value": objective(alone),
-                                "independent_candidates": [[int(c) for c in s] for s in alone]}
+        info: dict[str, Any] = {"cells": cells, "planner": self.name}
+        if alone:
+            info["independent_value"] = objective(alone)
+            info["independent_candidates"] = [[int(c) for c in s] for s in alone]
         return Plan(tuple(paths), float(value), info)

@@ -126,6 +126,22 @@ def test_theorem_6_2_joint_plan_at_least_independent_plans(seed, agents):
     assert diffs.mean() >= -3 * se - 1e-12, (diffs.mean(), se)
 
 
+def test_an_agent_alone_in_range_plans_without_the_independent_start():
+    """With one agent in the state (alone within L_c) the joint search is that agent's own
+    search, so the independent start, a second search of the same problem, is skipped: the
+    plan is the one the planner makes without it."""
+    state = replace(team_state(5, agents=3, steps=110), self_index=1).restricted_to((1,))
+    plans = [CooperativePlanner(SCHEDULE, 0.05, np.random.default_rng(4), samples=8,
+                                independent_start=flag).plan(state) for flag in (True, False)]
+    assert "independent_value" not in plans[0].info
+    assert plans[0].value == plans[1].value
+    np.testing.assert_array_equal(plans[0].paths[0].points, plans[1].paths[0].points)
+    # with two agents the start is there (Theorem 6.2)
+    two = team_state(5, agents=3, steps=110).restricted_to((0, 1))
+    plan = CooperativePlanner(SCHEDULE, 0.05, np.random.default_rng(4), samples=8).plan(two)
+    assert plan.value >= plan.info["independent_value"]
+
+
 def _rollout_sum(model: PlanModel, seqs: list[np.ndarray], uniforms: np.ndarray) -> float:
     """kernels.reactive_sum_joint on the agents' flown paths, as evaluate_joint builds them."""
     m, H = model.n_agents, model.H
