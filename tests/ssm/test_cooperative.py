@@ -324,6 +324,38 @@ def test_limited_range_states_diverge_and_the_pseudo_agent_sees_everything():
     assert not np.allclose(far.maps[0].p, far.maps[1].p)
 
 
+def test_agents_in_range_share_current_measurements_never_their_histories():
+    """Section 6.5: within L_c an agent receives its neighbours' *current* measurements;
+    coming into range later hands over nothing of the past."""
+    grid = Grid(25, 25, 4.0, 2)
+    sensor = SensorModel(0.0, 0.0)
+    states = SubjectiveStates(move_table(grid, 1.0), 2, grid, 0.05, 2, comm_range=30.0)
+    rng = np.random.default_rng(0)
+    apart = np.array([[10.0, 10.0], [90.0, 90.0]])
+    near = np.array([[10.0, 10.0], [30.0, 10.0]])  # 20 m apart: in range
+    targets = np.array([grid.cell_at(10.0, 10.0), grid.cell_at(70.0, 50.0)])  # p_s = 1: stay
+    # step 1, apart: agent 0 detects target 0; agent 1 learns nothing of it
+    states.update(0.0, measure_each(grid, sensor, targets, grid.cells_at(apart), rng), apart,
+                  sensor)
+    assert states.tracks[0].known.tolist() == [True, False]
+    assert states.tracks[1].known.tolist() == [False, False]
+    # step 2, in range (28 m) with neither target in a footprint: agent 1 gets agent 0's
+    # current (empty) footprint, which clears those cells in its maps, but not the earlier
+    # detection
+    elsewhere = np.array([[10.0, 50.0], [30.0, 30.0]])
+    before = states.maps[1].p.copy()
+    states.update(0.2, measure_each(grid, sensor, targets, grid.cells_at(elsewhere), rng),
+                  elsewhere, sensor)
+    assert states.tracks[1].known.tolist() == [False, False]
+    cleared = grid.footprint(grid.cell_at(10.0, 50.0))
+    assert before[cleared].sum() > 0 and states.maps[1].p[cleared].sum() == 0.0
+    # step 3, in range, agent 0 sees target 0 again: now agent 1 knows it too
+    states.update(0.4, measure_each(grid, sensor, targets, grid.cells_at(near), rng), near,
+                  sensor)
+    assert states.tracks[1].known.tolist() == [True, False]
+    assert [e.kind for e in states.agent_events[1]] == ["detection"]
+
+
 # -------------------------------------------------------------- the team in the loop
 
 
