@@ -5,7 +5,9 @@ faster: 0.28 s and 0.37 s), and how it grows with the number of agents m and wit
 
 Belief states: the chapter 6 case studies with m agents and n = 7 targets, flown by the
 cooperative planner itself for 10-30 s (the planning state of one agent, with the agents in
-its range); each state planned twice at the defaults. Median CPU time per plan.
+its range); each state planned twice at the defaults. Median CPU time per plan, and with
+L_c = 30 m also per neighbourhood size (the agents in range, all m pooled): what a limited
+range bounds is the neighbourhood, so the time follows its size rather than m.
 
 Usage: python benchmarks/bench_cooperative.py [--states 2] [--agents 2,5,10]
                                              [--targets random,evasive]
@@ -67,6 +69,7 @@ def main() -> int:
                  f"{', '.join(CASES)}")
     ok = True
     print(f"{'targets':<9}{'L_c':>6}{'m':>4}{'agents in range':>17}{'CPU median per plan':>22}")
+    by_size: dict[tuple[str, int], list[float]] = {}  # L_c = 30 m: (kind, agents in range)
     for kind in kinds:
         for comm in (math.inf, 30.0):
             for m in ms:
@@ -77,6 +80,8 @@ def main() -> int:
                         c0 = time.thread_time()
                         planner.plan(state)
                         cpu.append(time.thread_time() - c0)
+                        if not math.isinf(comm):
+                            by_size.setdefault((kind, state.n_agents), []).append(cpu[-1])
                     sizes.append(state.n_agents)
                 med = statistics.median(cpu)
                 if m == 5 and math.isinf(comm):
@@ -84,6 +89,11 @@ def main() -> int:
                 lc = "inf" if math.isinf(comm) else f"{comm:g}"
                 print(f"{kind:<9}{lc:>6}{m:>4}{statistics.mean(sizes):>17.1f}"
                       f"{1e3 * med:>19.1f} ms", flush=True)
+    # what L_c bounds is the neighbourhood: the time per plan follows its size, not m
+    print("L_c = 30 m, by agents in range (all m pooled):")
+    for (kind, size), cpu in sorted(by_size.items()):
+        print(f"{kind:<9}{size:>4} in range{len(cpu) // 2:>4} states"
+              f"{1e3 * statistics.median(cpu):>12.1f} ms")
     print("bars at m = 5, n = 7, L_c unlimited: "
           + ", ".join(f"{kind} {BARS_S[kind]} s" for kind in kinds))
     return 0 if ok else 1
