@@ -50,8 +50,7 @@ class _TeamRounds:
                 p.own_only = True  # each agent plans only for itself
         self.team = DistributedPlanning(self.planners, s.agents.comm_range)
         self.agent_plans: list[AgentPlan | None] = [None] * s.agents.count
-        self.agent_t_plan = np.zeros(s.agents.count)  # when each agent last planned
-        self.agent_step_plan = np.zeros(s.agents.count, dtype=np.int64)  # and at which step
+        self.agent_step_plan = np.zeros(s.agents.count, dtype=np.int64)  # each one's last plan
         self._due: list[int] | None = None  # the agents the last step's trigger is for
 
     def _due_agents(self, due: dict[int, str]) -> str | None:
@@ -69,7 +68,6 @@ class _TeamRounds:
         for a, r in fresh.items():
             self.vehicles[a].follow(r.path)
             self.agent_plans[a] = r
-            self.agent_t_plan[a] = self.time
             self.agent_step_plan[a] = self.step_index
         rounds = self.agent_plans
         times = [r.planning_time_s for r in fresh.values()]
@@ -133,7 +131,7 @@ class TeamMissionLoop(_TeamRounds, MissionLoop):
         due: dict[int, str] = {}
         for a, own in enumerate(self.states.agent_events):
             kind = next((e.kind for e in own if e.kind != "redetection"), None)
-            if kind is None and t - self.agent_t_plan[a] >= period:
+            if kind is None and t - self.agent_step_plan[a] * self.dt >= period:
                 kind = "period"
             if kind is not None:
                 due[a] = kind
@@ -189,7 +187,7 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
         for a in range(len(self.agent_maps)):
             kind = unpredicted(self.agent_seen[a], self.agent_predicted[a],
                                k - int(self.agent_step_plan[a]))
-            if kind is None and t - self.agent_t_plan[a] >= period:
+            if kind is None and t - self.agent_step_plan[a] * self.dt >= period:
                 kind = "horizon"
             if kind is not None:
                 due[a] = kind
