@@ -53,13 +53,21 @@ class _TeamRounds:
         self.agent_step_plan = np.zeros(s.agents.count, dtype=np.int64)  # each one's last plan
         self._due: list[int] | None = None  # the agents the last step's trigger is for
 
-    def _due_agents(self, due: dict[int, str]) -> str | None:
-        """Remember which agents are due to replan; the round's trigger (a contingency
-        before a period)."""
+    def _agents_due(self, t: float, contingency_of, periodic: str) -> str | None:
+        """Under a limited range (D50): the agents due to replan at time ``t`` are those whose
+        own view met a contingency (``contingency_of(a)``, or None) or whose T_p has passed
+        since their own last plan (``periodic``); remembered for :meth:`replan`. Returns the
+        round's trigger, a contingency before a period, or None."""
+        period = self.scenario.planner.replan_period - 1e-9
+        due: dict[int, str] = {}
+        for a in range(len(self.agent_plans)):
+            kind = contingency_of(a)
+            if kind is None and t - self.agent_step_plan[a] * self.dt >= period:
+                kind = periodic
+            if kind is not None:
+                due[a] = kind
         self._due = sorted(due) or None
-        periodic = ("period", "horizon")
-        return next((k for k in due.values() if k not in periodic),
-                    next(iter(due.values()), None))
+        return next((k for k in due.values() if k != periodic), periodic if due else None)
 
     def _plan_round(self, trigger: str, state_of, agents: list[int] | None = None) -> Plan:
         """``agents`` (default: all) plan from their own states; the others keep flying
@@ -127,15 +135,10 @@ class TeamMissionLoop(_TeamRounds, MissionLoop):
         self._due = None
         if self.states.shared:
             return super()._trigger(t, events)
-        period = self.scenario.planner.replan_period - 1e-9
-        due: dict[int, str] = {}
-        for a, own in enumerate(self.states.agent_events):
-            kind = next((e.kind for e in own if e.kind != "redetection"), None)
-            if kind is None and t - self.agent_step_plan[a] * self.dt >= period:
-                kind = "period"
-            if kind is not None:
-                due[a] = kind
-        return self._due_agents(due)
+        own = self.states.agent_events
+        return self._agents_due(
+            t, lambda a: next((e.kind for e in own[a] if e.kind != "redetection"), None),
+            "period")
 
     def replan(self, trigger: str) -> Plan:
         agents, self._due = self._due, None
@@ -182,16 +185,10 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
         self._due = None
         if not self.limited:
             return super()._replan_trigger(k, t)
-        period = self.scenario.planner.replan_period - 1e-9
-        due: dict[int, str] = {}
-        for a in range(len(self.agent_maps)):
-            kind = unpredicted(self.agent_seen[a], self.agent_predicted[a],
-                               k - int(self.agent_step_plan[a]))
-            if kind is None and t - self.agent_step_plan[a] * self.dt >= period:
-                kind = "horizon"
-            if kind is not None:
-                due[a] = kind
-        return self._due_agents(due)
+        return self._agents_due(
+            t, lambda a: unpredicted(self.agent_seen[a], self.agent_predicted[a],
+                                     k - int(self.agent_step_plan[a])),
+            "horizon")
 
     def replan(self, trigger: str) -> Plan:
         agents, self._due = self._due, None
