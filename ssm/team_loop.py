@@ -157,10 +157,14 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
         super().__init__(scenario, **kwargs)
         m, n = scenario.agents.count, scenario.targets.count
         self.agent_maps = [self.maps.copy() for _ in range(m)]
-        self.limited = not math.isinf(scenario.agents.comm_range)
-        # under a limited range, each pursuer's own view: the targets its group's reports saw
-        # this step, and what its last plan predicted it would see (section 5.6.1, D50)
-        self.agent_seen = np.zeros((m, n), dtype=bool)
+        # Each pursuer checks what its plan predicts against what it sees (section 5.6.1):
+        # a cooperative one, its group's sightings along the joint plan it made for them; a
+        # non-cooperative one, its own sensor along its own path, the only plan it knows
+        # (D52). Cooperative pursuers with an unlimited range hold one state and one joint
+        # plan, so they replan together on the mission's view; the others on their own.
+        self.cooperative = scenario.planner.name == "cooperative"
+        self.own_triggers = not (self.cooperative and math.isinf(scenario.agents.comm_range))
+        self.agent_seen = np.zeros((m, n), dtype=bool)  # this step, as each one checks it
         self.agent_predicted = [np.zeros((0, n), dtype=bool) for _ in range(m)]
         self._make_team()
 
@@ -173,17 +177,19 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
                 self.agent_maps[a].predict(k)  # the pseudo agent's maps: in step()
             d, _, r = combine([ms[b] for b in group])
             self.agent_maps[a].correct(d, r)
-            self.agent_seen[a] = r != NOT_SEEN
+            self.agent_seen[a] = (r if self.cooperative else ms[a].reports) != NOT_SEEN
         delta, _, reports = combine(ms)
         inside = grid.in_footprint(self.true_cells, agent_cells)
         return agent_cells, delta, inside, reports
 
     def _replan_trigger(self, k: int, t: float) -> str | None:
-        """Under a limited range each pursuer replans on what its own view did not predict
-        (an unpredicted detection or evasion among its group's reports) or T_p after its
-        own last plan (D50); with an unlimited range all replan together on the mission's."""
+        """Each pursuer replans on an unpredicted detection or evasion in what it checks
+        (its group's reports against its joint plan, D50; its own sensor against its own
+        path, D52) or T_p after its own last plan. Cooperative pursuers with an unlimited
+        range hold one state and fly one joint plan, so they replan together on the
+        mission's view."""
         self._due = None
-        if not self.limited:
+        if not self.own_triggers:
             return super()._replan_trigger(k, t)
         return self._agents_due(
             t, lambda a: unpredicted(self.agent_seen[a], self.agent_predicted[a],
@@ -197,17 +203,16 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
             lambda a: replace(self.planning_state(trigger, self.agent_maps[a]), self_index=a),
             agents)
         self._after_plan(plan)
-        if self.limited:
+        if self.own_triggers:
             for a in range(len(self.agent_maps)) if agents is None else agents:
                 self.agent_predicted[a] = self._own_prediction(a)
         return plan
 
     def _own_prediction(self, a: int) -> np.ndarray:
-        """What pursuer a's new plan predicts its group will see at each step, on its own
-        maps: the joint plan it made for its group (cooperative), or its own path (it
-        ignores the others' intentions)."""
+        """What pursuer a's new plan predicts, on its own maps: its group's sightings along
+        the joint plan it made for them (cooperative), or its own along its own path."""
         r = self.agent_plans[a]
-        paths = r.plan.paths if self.scenario.planner.name == "cooperative" else (r.path,)
+        paths = r.plan.paths if self.cooperative else (r.path,)
         cells = planned_cells(self.grid, paths, self.dt, self.horizon_steps)
         return predicted_seen(self.agent_maps[a], cells, self.step_index)
 

@@ -164,3 +164,88 @@ def test_pursuers_sharing_a_joint_plan_fly_as_if_each_had_computed_it():
     np.testing.assert_array_equal(shared.track_hist, alone.track_hist)
     for a, b in zip(shared.plan.paths, alone.plan.paths):
         np.testing.assert_array_equal(a.points, b.points)
+
+
+RANDOM_CASE = ROOT / "examples" / "chapter6_random_case_study.toml"
+
+
+@pytest.mark.parametrize("case", [CASE, RANDOM_CASE], ids=["evasive", "random"])
+@pytest.mark.parametrize("planner", ["cooperative", "noncooperative"])
+def test_a_range_that_covers_the_arena_flies_the_unlimited_mission(case, planner):
+    """Section 6.5 differs from 6.4 only in the range: with every agent always in range
+    (L_c = 1000 m in the 100 m arena) each agent's state is the pseudo agent's, so the
+    mission -- who replans when, the paths, the score -- is the one with an unlimited range,
+    for both planners and both kinds of target (D52: a non-cooperative pursuer checks its own
+    sensor against its own path whatever L_c)."""
+    over = {} if case == CASE else {"planner.iterations": 60}
+
+    def fly(comm_range):
+        loop = MissionLoop(load_scenario(case, {
+            **FAST, **over, "planner.name": planner, "agents.comm_range": comm_range}), seed=4)
+        loop.start()
+        replans = []
+        while not loop.done:
+            trigger = loop.step()
+            if trigger and not loop.done:
+                planned = loop.replan(trigger).info["planned"]
+                replans.append((loop.step_index, trigger, planned))
+        return loop.reward_hist.copy(), replans, [p.points for p in loop.plan.paths]
+
+    reward_all, replans_all, paths_all = fly(1000.0)
+    reward_inf, replans_inf, paths_inf = fly(math.inf)
+    assert len(replans_inf) > 3
+    assert replans_all == replans_inf
+    np.testing.assert_array_equal(reward_all, reward_inf)
+    for a, b in zip(paths_all, paths_inf, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("planner", ["cooperative", "noncooperative"])
+def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(planner):
+    """Under L_c = 30 m the pursuers that replan at each step are exactly those whose view
+    saw what their plan predicted it would not, or missed what it predicted, or whose T_p
+    has passed since their own last plan. The view is computed here from the true target
+    cells and the perfect sensor's footprints: a cooperative pursuer's group's sightings
+    against the joint plan it made for them (D50); a non-cooperative pursuer's own sensor
+    against its own path, so a target only others see triggers nothing (D52)."""
+    from ssm.communication import neighbours
+    from ssm.occupancy import planned_cells, predicted_seen
+    from ssm.simulation import unpredicted
+
+    loop = MissionLoop(load_scenario(CASE, {**FAST, "planner.name": planner,
+                                            "agents.comm_range": 30.0,
+                                            "time.duration": 40.0}), seed=4)
+    assert loop.scenario.sensor.model == "perfect"
+    grid, m = loop.grid, loop.scenario.agents.count
+    period = loop.scenario.planner.replan_period
+
+    def prediction(a):  # at pursuer a's plan, on its maps
+        r = loop.agent_plans[a]
+        paths = r.plan.paths if planner == "cooperative" else [r.path]
+        cells = planned_cells(grid, paths, loop.dt, loop.horizon_steps)
+        return loop.step_index, predicted_seen(loop.agent_maps[a], cells, loop.step_index)
+
+    loop.start()
+    made = [prediction(a) for a in range(m)]
+    others_only = partial = 0
+    while not loop.done:
+        trigger = loop.step()
+        k, cells = loop.step_index, grid.cells_at(loop.poses[:, :2])
+        groups = neighbours(loop.poses[:, :2], 30.0)
+        anyone = grid.in_footprint(loop.true_cells, cells)
+        due = set()
+        for a, (k0, predicted) in enumerate(made):
+            view = list(groups[a]) if planner == "cooperative" else [a]
+            seen = grid.in_footprint(loop.true_cells, cells[view])
+            surprise = unpredicted(seen, predicted, k - k0)
+            others_only += surprise is None and bool((anyone & ~seen).any())
+            if surprise is not None or (k - k0) * loop.dt >= period - 1e-9:
+                due.add(a)
+        assert (trigger is not None) == bool(due), k
+        if trigger and not loop.done:
+            planned = loop.replan(trigger).info["planned"]
+            assert set(planned) == due, k
+            partial += len(planned) < m
+            for a in planned:
+                made[a] = prediction(a)
+    assert partial > 5 and others_only > 20, (partial, others_only)
