@@ -147,7 +147,8 @@ def _cooperative(scenario, grid, rng):
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import JointDynamicPlanner
 
-        return JointDynamicPlanner(schedule, rng, p["warm_start"], independent)
+        return JointDynamicPlanner(schedule, rng, p["warm_start"], independent,
+                                   p["independent_start"])
     from ssm.planners.cooperative import CooperativePlanner
 
     return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],

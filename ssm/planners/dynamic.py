@@ -145,11 +145,12 @@ class JointDynamicPlanner(JointMemory):
     name = "cooperative"
 
     def __init__(self, schedule: Schedule, rng: np.random.Generator, warm_start: bool = True,
-                 independent: Schedule | None = None) -> None:
+                 independent: Schedule | None = None, independent_start: bool = True) -> None:
         self.schedule = schedule
         self.independent = schedule if independent is None else independent
         self.salt = int(rng.integers(2**31 - 1))
         self.warm_start = warm_start
+        self.independent_start = independent_start
 
     def plan(self, state: PlanningState) -> Plan:
         maps = getattr(state, "maps", None)
@@ -164,7 +165,7 @@ class JointDynamicPlanner(JointMemory):
         alone = []
         # each pursuer's own best route, as if it were alone; a pursuer alone in range (a
         # limited L_c) has no one to plan with, and the joint search is its own search
-        for a in agents if len(agents) > 1 else ():
+        for a in agents if self.independent_start and len(agents) > 1 else ():
             solo = model.for_agent(a)
             (seq,), _ = DynamicObjective(solo, maps, step).anneal([solo.nearest_tour()],
                                                                   self.independent)

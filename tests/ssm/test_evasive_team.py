@@ -44,6 +44,19 @@ def test_joint_plan_is_never_worse_than_the_pursuers_planning_alone():
     assert plan.value >= plan.info["independent_value"]
 
 
+def test_independent_start_setting_reaches_the_evasive_joint_planner():
+    """``planner.independent_start = false`` drops the pursuers' own plans as a start for
+    evasive targets too (it was accepted and ignored)."""
+    from ssm.planners import make_planner
+
+    loop = mission("cooperative", 3, **{"time.duration": 10.0})
+    state = loop.planning_state("test")
+    for flag in (True, False):
+        s = load_scenario(CASE, {**FAST, "planner.independent_start": flag})
+        planner = make_planner(s, loop.grid, np.random.default_rng(2))
+        assert ("independent_value" in planner.plan(state).info) is flag
+
+
 @pytest.mark.parametrize(("seed", "steps"), [(3, 40), (6, 90), (9, 140), (12, 60)])
 def test_theorem_6_2_for_evasive_targets_on_an_independent_evaluation(seed, steps):
     """Theorem 6.2 with evasive targets: the joint fixed paths are worth at least the

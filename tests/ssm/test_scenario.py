@@ -79,6 +79,11 @@ CASES = [
     ("agent outside", _with("agents", "start", "[[150.0, 1.0]]"), "agents.start point [150.0, 1.0] is outside the arena"),
     ("zero comm range", _with("agents", "comm_range", "0.0"), "agents.comm_range = 0.0 is out of range; allowed: a number > 0.0"),
     ("negative comm range", _with("agents", "comm_range", "-10.0"), "agents.comm_range = -10.0 is out of range"),
+    ("comm range for a central planner",
+     _with("agents", "comm_range", "30.0").replace("count = 1\n", "count = 3\n", 1),
+     "agents.comm_range = 30 limits what the agents of a team planner share, but planner.name "
+     "= 'greedy' plans for all agents at once; allowed: planner.name in cooperative, "
+     "noncooperative, or no agents.comm_range"),
     ("unknown vehicle", _with("agents", "vehicle", '"zeppelin"'), "agents.vehicle = 'zeppelin' is not a known vehicle"),
     ("dubins without radius", _with("agents", "vehicle", '"dubins"'), "agents.turn_radius = 0.0 is not positive"),
     ("bad table", "arena = 3\n", "arena = 3 has the wrong type"),
