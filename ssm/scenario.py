@@ -224,6 +224,7 @@ def _range_check(key: str, value: Any) -> float:
 def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario` (raises ConfigError)."""
     from ssm.planners import (  # planners own their keys
+        TEAM_PLANNERS,
         check_planner_params,
         check_planner_targets,
         planner_schema,
@@ -245,15 +246,13 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     )
     check_planner_params(common["name"], params, agents.count)
     check_planner_targets(common["name"], targets.kind)
-    if agents.count > 1 and not math.isinf(agents.comm_range):
-        from ssm.team_loop import TEAM_PLANNERS
-
-        if common["name"] not in TEAM_PLANNERS:
-            raise ConfigError(
-                f"agents.comm_range = {agents.comm_range:g} limits what the agents of a team "
-                f"planner share, but planner.name = '{common['name']}' plans for all agents "
-                f"at once; allowed: planner.name in {', '.join(TEAM_PLANNERS)}, or no "
-                "agents.comm_range")
+    central = common["name"] not in TEAM_PLANNERS
+    if central and agents.count > 1 and not math.isinf(agents.comm_range):
+        raise ConfigError(
+            f"agents.comm_range = {agents.comm_range:g} limits what the agents of a team "
+            f"planner share, but planner.name = '{common['name']}' plans for all agents "
+            f"at once; allowed: planner.name in {', '.join(TEAM_PLANNERS)}, or no "
+            "agents.comm_range")
     if targets.kind == "evasive":
         from ssm.occupancy import crossing_steps
 

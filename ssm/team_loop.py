@@ -18,13 +18,11 @@ import numpy as np
 
 from ssm.communication import SubjectiveStates, combine, measure_each, neighbours
 from ssm.occupancy import planned_cells, predicted_seen
-from ssm.planners import make_planner
+from ssm.planners import TEAM_PLANNERS, make_planner
 from ssm.planners.base import Plan
 from ssm.sensor import NOT_SEEN
 from ssm.simulation import EvasiveMissionLoop, MissionLoop, unpredicted
 from ssm.team import AgentPlan, DistributedPlanning
-
-TEAM_PLANNERS = ("cooperative", "noncooperative")
 
 
 def is_team_mission(scenario) -> bool:
@@ -54,10 +52,10 @@ class _TeamRounds:
         self._due: list[int] | None = None  # the agents the last step's trigger is for
 
     def _agents_due(self, t: float, contingency_of, periodic: str) -> str | None:
-        """Under a limited range (D50): the agents due to replan at time ``t`` are those whose
-        own view met a contingency (``contingency_of(a)``, or None) or whose T_p has passed
-        since their own last plan (``periodic``); remembered for :meth:`replan`. Returns the
-        round's trigger, a contingency before a period, or None."""
+        """Each agent on its own (D50, D52): the agents due to replan at time ``t`` are those
+        whose own view met a contingency (``contingency_of(a)``, or None) or whose T_p has
+        passed since their own last plan (``periodic``); remembered for :meth:`replan`.
+        Returns the round's trigger, a contingency before a period, or None."""
         period = self.scenario.planner.replan_period - 1e-9
         due: dict[int, str] = {}
         for a in range(len(self.agent_plans)):

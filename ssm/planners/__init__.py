@@ -324,6 +324,7 @@ def check_planner_targets(name: str, kind: str) -> None:
 
 
 COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
+TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 
 
 def make_planner(scenario, grid: Grid, rng: np.random.Generator) -> Planner:

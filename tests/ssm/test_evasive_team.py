@@ -17,6 +17,7 @@ from tests.ssm._missions import run_to_end
 
 ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "examples" / "chapter6_evasive_case_study.toml"
+RANDOM_CASE = ROOT / "examples" / "chapter6_random_case_study.toml"
 FAST = {"planner.iterations": 300, "time.duration": 30.0, "output.figures": False}
 
 
@@ -179,14 +180,11 @@ def test_pursuers_sharing_a_joint_plan_fly_as_if_each_had_computed_it():
         np.testing.assert_array_equal(a.points, b.points)
 
 
-RANDOM_CASE = ROOT / "examples" / "chapter6_random_case_study.toml"
-
-
 @pytest.mark.parametrize("case", [CASE, RANDOM_CASE], ids=["evasive", "random"])
 @pytest.mark.parametrize("planner", ["cooperative", "noncooperative"])
 def test_a_range_that_covers_the_arena_flies_the_unlimited_mission(case, planner):
     """Section 6.5 differs from 6.4 only in the range: with every agent always in range
-    (L_c = 1000 m in the 100 m arena) each agent's state is the pseudo agent's, so the
+    (L_c = 1000 m in the 80 m and 100 m arenas) each agent's state is the pseudo agent's, so the
     mission -- who replans when, the paths, the score -- is the one with an unlimited range,
     for both planners and both kinds of target (D52: a non-cooperative pursuer checks its own
     sensor against its own path whatever L_c)."""
@@ -240,7 +238,7 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
 
     loop.start()
     made = [prediction(a) for a in range(m)]
-    others_only = partial = 0
+    wider_only = partial = 0
     while not loop.done:
         trigger = loop.step()
         k, cells = loop.step_index, grid.cells_at(loop.poses[:, :2])
@@ -248,10 +246,15 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
         anyone = grid.in_footprint(loop.true_cells, cells)
         due = set()
         for a, (k0, predicted) in enumerate(made):
-            view = list(groups[a]) if planner == "cooperative" else [a]
-            seen = grid.in_footprint(loop.true_cells, cells[view])
+            group = grid.in_footprint(loop.true_cells, cells[list(groups[a])])
+            seen = group if planner == "cooperative" else grid.in_footprint(
+                loop.true_cells, cells[a:a + 1])
             surprise = unpredicted(seen, predicted, k - k0)
-            others_only += surprise is None and bool((anyone & ~seen).any())
+            # steps that tell this rule from the next wider one: for a non-cooperative
+            # pursuer its group's sightings (D50's rule for it), for a cooperative one
+            # everyone's (the mission's rule)
+            wider = anyone if planner == "cooperative" else group
+            wider_only += surprise is None and unpredicted(wider, predicted, k - k0) is not None
             if surprise is not None or (k - k0) * loop.dt >= period - 1e-9:
                 due.add(a)
         assert (trigger is not None) == bool(due), k
@@ -261,4 +264,4 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
             partial += len(planned) < m
             for a in planned:
                 made[a] = prediction(a)
-    assert partial > 5 and others_only > 20, (partial, others_only)
+    assert partial > 5 and wider_only > 10, (partial, wider_only)
