@@ -563,14 +563,18 @@ class EvasiveMissionLoop(MissionLoop):
 
     def _after_plan(self, plan: Plan) -> None:
         """What a new plan changes: the predicted detections and the evaders' foresight."""
-        from ssm.occupancy import predicted_seen
-
         cells = self._pursuer_cells(plan)
         self.step_plan = self.step_index
-        self.predicted = predicted_seen(self.maps, cells, self.step_index)
+        self.predicted = self._mission_prediction(cells)
         self.evaders.set_pursuer_plan(self.step_index, cells)
         if self.step_index in self.snap_steps and self.step_index > 0:
             self._snapshot()
+
+    def _mission_prediction(self, cells: np.ndarray) -> np.ndarray:
+        """What the pursuers along ``cells`` are predicted to see at each step (5.6.1)."""
+        from ssm.occupancy import predicted_seen
+
+        return predicted_seen(self.maps, cells, self.step_index)
 
     def _pursuer_cells(self, plan: Plan) -> np.ndarray:
         """The pursuers' cells at the next H steps (what the foresight evaders know)."""

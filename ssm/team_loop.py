@@ -33,14 +33,18 @@ def is_team_mission(scenario) -> bool:
 class _TeamRounds:
     """One planner instance per agent and the distributed planning round (mixin)."""
 
+    @property
+    def cooperative(self) -> bool:
+        return self.scenario.planner.name == "cooperative"
+
     def _make_team(self) -> None:
         s = self.scenario
         # The joint planner's instances share the mission's planner seed: equal states must
         # give equal joint plans. Non-cooperative agents each get a stream of their own.
         seed = int(self.rngs["planner"].integers(2**63 - 1))
-        shared = s.planner.name == "cooperative"
         self.planners = [
-            make_planner(s, self.grid, np.random.default_rng(seed if shared else [seed, a]))
+            make_planner(s, self.grid,
+                         np.random.default_rng(seed if self.cooperative else [seed, a]))
             for a in range(s.agents.count)
         ]
         for p in self.planners:
@@ -160,7 +164,6 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
         # non-cooperative one, its own sensor along its own path, the only plan it knows
         # (D52). Cooperative pursuers with an unlimited range hold one state and one joint
         # plan, so they replan together on the mission's view; the others on their own.
-        self.cooperative = scenario.planner.name == "cooperative"
         self.own_triggers = not (self.cooperative and math.isinf(scenario.agents.comm_range))
         self.agent_seen = np.zeros((m, n), dtype=bool)  # this step, as each one checks it
         self.agent_predicted = [np.zeros((0, n), dtype=bool) for _ in range(m)]
@@ -205,6 +208,11 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
             for a in range(len(self.agent_maps)) if agents is None else agents:
                 self.agent_predicted[a] = self._own_prediction(a)
         return plan
+
+    def _mission_prediction(self, cells: np.ndarray) -> np.ndarray:
+        # pursuers that replan on their own check their own predictions; the mission's
+        # would be computed each round for nothing
+        return self.predicted if self.own_triggers else super()._mission_prediction(cells)
 
     def _own_prediction(self, a: int) -> np.ndarray:
         """What pursuer a's new plan predicts, on its own maps: its group's sightings along
