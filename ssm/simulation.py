@@ -682,7 +682,7 @@ def run_mission(
         loop.start()
         while not loop.done:
             trigger = loop.step()
-            if trigger is not None:
+            if trigger is not None and not loop.done:  # the last step's plan would never fly
                 loop.replan(trigger)
             if bar is not None:
                 bar.update(1)

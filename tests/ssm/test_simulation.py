@@ -69,6 +69,16 @@ def test_summary_agrees_with_the_trace_and_events(tmp_path):
     assert res.summary["status"] == "completed"
 
 
+def test_the_loop_plans_at_every_step_but_the_last(tmp_path):
+    # T_p = dT asks for a plan at every step; the last step's would never be flown
+    res = run_mission(scenario(**{"time.duration": 10.0, "planner.replan_period": 0.2}),
+                      out_dir=tmp_path)
+    times = [e["t"] for e in map(json.loads, (tmp_path / "events.jsonl").open())
+             if e["event"] == "replan"]
+    assert times == pytest.approx([0.2 * k for k in range(50)])
+    assert res.summary["replans"] == 50
+
+
 def test_targets_move_the_same_whatever_the_planner(tmp_path):
     run_mission(scenario(), out_dir=tmp_path / "g")
     run_mission(scenario(**{"planner.name": "lawnmower"}), out_dir=tmp_path / "l")
