@@ -6,8 +6,8 @@ faster: 0.28 s and 0.37 s), and how it grows with the number of agents m and wit
 Belief states: the chapter 6 case studies with m agents and n = 7 targets, flown by the
 cooperative planner itself for 10 + 5k s, state k = 1, 2, … (the planning state of one agent,
 with the agents in its range); each state planned twice at the defaults. Median CPU time per
-plan, and with L_c = 30 m also per neighbourhood size (the agents in range, all m pooled): what a limited
-range bounds is the neighbourhood, so the time follows its size rather than m.
+plan, and with L_c = 30 m also per neighbourhood size (the agents in range, all m pooled):
+what a limited range bounds is the neighbourhood, so the time follows its size rather than m.
 
 Usage: python benchmarks/bench_cooperative.py [--states 2] [--agents 2,5,10]
                                              [--targets random,evasive]
