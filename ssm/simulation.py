@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time as wallclock
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -661,6 +661,19 @@ def unpredicted(seen: np.ndarray, predicted: np.ndarray, s: int) -> str | None:
     return None
 
 
+def fly_to_end(loop: MissionLoop, on_step: Callable[[], None] | None = None) -> MissionLoop:
+    """Start ``loop`` and step it to the end, replanning on every trigger but the last
+    step's: nothing would fly that plan (D53). ``on_step`` is called after each step."""
+    loop.start()
+    while not loop.done:
+        trigger = loop.step()
+        if trigger is not None and not loop.done:
+            loop.replan(trigger)
+        if on_step is not None:
+            on_step()
+    return loop
+
+
 def run_mission(
     scenario: Scenario,
     *,
@@ -679,13 +692,7 @@ def run_mission(
     loop = MissionLoop(scenario, seed=seed, vehicles=vehicles, out_dir=out_dir)
     bar = _progress(loop.n_steps, progress)
     try:
-        loop.start()
-        while not loop.done:
-            trigger = loop.step()
-            if trigger is not None and not loop.done:  # the last step's plan would never fly
-                loop.replan(trigger)
-            if bar is not None:
-                bar.update(1)
+        fly_to_end(loop, on_step=None if bar is None else lambda: bar.update(1))
     finally:
         if bar is not None:
             bar.close()
