@@ -122,6 +122,91 @@ def _workspace(rows0, m, k):
 
 @njit(cache=True)
 def _steps(rows0, cells, t0, tx, nx, k, out, ws):
+    if rows0.shape[2] == 1:
+        _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws)
+    else:
+        _steps_words(rows0, cells, t0, tx, nx, k, out, ws)
+
+
+@njit(cache=True)
+def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
+    """:func:`_steps_words` for grids at most 64 cells wide (every grid of the thesis), the
+    same sums in about half the time: the step's union footprint is built once as one word
+    per row and cleared from every map in a single pass, and the spread runs in place. The maps
+    are indexed element by element, since a row view costs a reference count each time."""
+    maps, union = ws[0], ws[1]
+    count, bounds = ws[2], ws[8]
+    n, ny, _ = rows0.shape
+    H, m = cells.shape
+    valid = _span(0, nx - 1, 0)
+    for j in range(ny):
+        union[j, 0] = _ZERO
+    for lam in range(n):
+        c = 0
+        lo, hi = ny, -1
+        for j in range(ny):
+            w = rows0[lam, j, 0]
+            maps[lam, j, 0] = w
+            if w != _ZERO:
+                c += _popcount(w)
+                lo = min(lo, j)
+                hi = j
+        count[lam] = c
+        bounds[lam, 0], bounds[lam, 1] = lo, hi
+    for u in range(H):
+        spread = (t0 + u + 1) % tx == 0
+        ulo, uhi = ny, -1  # the union footprint's rows
+        for a in range(m):
+            ci = cells[u, a] % nx
+            cj = cells[u, a] // nx
+            bits = _span(ci - k, ci + k, 0)
+            jl = max(cj - k, 0)
+            jh = min(cj + k, ny - 1)
+            for j in range(jl, jh + 1):
+                union[j, 0] |= bits
+            ulo = min(ulo, jl)
+            uhi = max(uhi, jh)
+        total = 0
+        for lam in range(n):
+            lo, hi = bounds[lam, 0], bounds[lam, 1]
+            if lo > hi:  # an empty map stays empty
+                continue
+            if spread:  # eq. 3.10, carrying each row's old word to the next row
+                lo, hi = max(lo - 1, 0), min(hi + 1, ny - 1)
+                above = _ZERO  # row lo - 1 is empty
+                c = 0
+                for j in range(lo, hi + 1):
+                    w = maps[lam, j, 0]
+                    v = w | (w << _ONE) | (w >> _ONE) | above
+                    if j + 1 < ny:
+                        v |= maps[lam, j + 1, 0]
+                    v &= valid
+                    above = w
+                    maps[lam, j, 0] = v
+                    c += _popcount(v)
+                count[lam] = c
+            jl, jh = max(ulo, lo), min(uhi, hi)
+            removed = 0
+            for j in range(jl, jh + 1):
+                removed += _popcount(maps[lam, j, 0] & union[j, 0])
+            # removed == count: pushed to clear, the evader is found and keeps its cells
+            if 0 < removed < count[lam]:
+                for j in range(jl, jh + 1):
+                    maps[lam, j, 0] &= ~union[j, 0]
+                count[lam] -= removed
+                while maps[lam, lo, 0] == _ZERO:
+                    lo += 1
+                while maps[lam, hi, 0] == _ZERO:
+                    hi -= 1
+            bounds[lam, 0], bounds[lam, 1] = lo, hi
+            total += count[lam]
+        out[u] = total
+        for j in range(ulo, uhi + 1):
+            union[j, 0] = _ZERO
+
+
+@njit(cache=True)
+def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
     maps, tmp, count, taken, where_j, where_q, spans, rows, bounds = ws
     n, ny, nw = rows0.shape
     H, m = cells.shape

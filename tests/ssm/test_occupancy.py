@@ -201,7 +201,8 @@ def test_packed_trajectory_matches_set_based_prediction(nx, ny, k, tx, m, seed, 
 @pytest.mark.parametrize(
     ("nx", "ny", "k", "tx", "m", "seed"),
     [(20, 20, 2, 8, 1, 0), (9, 13, 1, 2, 2, 1), (6, 6, 0, 1, 3, 3),
-     (64, 5, 2, 1, 1, 4), (70, 6, 1, 2, 2, 5), (130, 3, 1, 3, 3, 6)],  # 1, 2 and 3 words a row
+     (64, 5, 2, 1, 1, 4), (70, 6, 1, 2, 2, 5), (130, 3, 1, 3, 3, 6),  # 1, 2 and 3 words a row
+     (20, 20, 2, 8, 5, 7), (25, 25, 2, 4, 7, 8), (70, 9, 2, 2, 5, 9)],  # overlapping footprints
 )
 def test_compiled_eq_5_2_matches_set_based_prediction(nx, ny, k, tx, m, seed):
     """The planner's compiled kernel (rows of 64-bit words) against the Python sets."""
