@@ -134,8 +134,7 @@ def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
     same sums in about half the time: the step's union footprint is built once as one word
     per row and cleared from every map in a single pass, and the spread runs in place. The maps
     are indexed element by element, since a row view costs a reference count each time."""
-    maps, union = ws[0], ws[1]
-    count, bounds = ws[2], ws[8]
+    maps, union, count, _, _, _, _, _, bounds = ws  # the spread's scratch rows hold the union
     n, ny, _ = rows0.shape
     H, m = cells.shape
     valid = _span(0, nx - 1, 0)
