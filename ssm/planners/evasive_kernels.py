@@ -121,6 +121,26 @@ def _workspace(rows0, m, k):
 
 
 @njit(cache=True)
+def _load_maps(rows0, maps, count, bounds):
+    """Copy the maps ``rows0`` into ``maps`` with each one's size and the rows lo..hi outside
+    which it is empty (lo > hi: an empty map)."""
+    n, ny, nw = rows0.shape
+    for lam in range(n):
+        c = 0
+        lo, hi = ny, -1
+        for j in range(ny):
+            for q in range(nw):
+                w = rows0[lam, j, q]
+                maps[lam, j, q] = w
+                if w != _ZERO:
+                    c += _popcount(w)
+                    lo = min(lo, j)
+                    hi = j
+        count[lam] = c
+        bounds[lam, 0], bounds[lam, 1] = lo, hi
+
+
+@njit(cache=True)
 def _steps(rows0, cells, t0, tx, nx, k, out, ws):
     if rows0.shape[2] == 1:
         _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws)
@@ -140,18 +160,7 @@ def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
     valid = _span(0, nx - 1, 0)
     for j in range(ny):
         union[j, 0] = _ZERO
-    for lam in range(n):
-        c = 0
-        lo, hi = ny, -1
-        for j in range(ny):
-            w = rows0[lam, j, 0]
-            maps[lam, j, 0] = w
-            if w != _ZERO:
-                c += _popcount(w)
-                lo = min(lo, j)
-                hi = j
-        count[lam] = c
-        bounds[lam, 0], bounds[lam, 1] = lo, hi
+    _load_maps(rows0, maps, count, bounds)
     for u in range(H):
         spread = (t0 + u + 1) % tx == 0
         ulo, uhi = ny, -1  # the union footprint's rows
@@ -212,19 +221,7 @@ def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
     valid = np.empty(nw, dtype=np.uint64)
     for q in range(nw):
         valid[q] = _span(0, nx - 1, q)
-    for lam in range(n):  # bounds[lam]: the map's rows outside lo..hi are empty
-        c = 0
-        lo, hi = ny, -1
-        for j in range(ny):
-            for q in range(nw):
-                w = rows0[lam, j, q]
-                maps[lam, j, q] = w
-                if w != _ZERO:
-                    c += _popcount(w)
-                    lo = min(lo, j)
-                    hi = max(hi, j)
-        count[lam] = c
-        bounds[lam, 0], bounds[lam, 1] = lo, hi
+    _load_maps(rows0, maps, count, bounds)
     for u in range(H):
         t = t0 + u + 1
         for a in range(m):  # the footprint of pursuer a: rows[a], columns in spans[a]
