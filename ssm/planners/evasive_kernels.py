@@ -151,66 +151,125 @@ def _steps(rows0, cells, t0, tx, nx, k, out, ws):
 @njit(cache=True)
 def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
     """:func:`_steps_words` for grids at most 64 cells wide (every grid of the thesis), the
-    same sums in about half the time: the step's union footprint is built once as one word
-    per row and cleared from every map in a single pass, and the spread runs in place. The maps
-    are indexed element by element, since a row view costs a reference count each time."""
+    same sums in about half the time (:func:`_step_one_word`)."""
     maps, union, count, _, _, _, _, _, bounds = ws  # the spread's scratch rows hold the union
-    n, ny, _ = rows0.shape
-    H, m = cells.shape
-    valid = _span(0, nx - 1, 0)
-    for j in range(ny):
+    for j in range(union.shape[0]):
         union[j, 0] = _ZERO
     _load_maps(rows0, maps, count, bounds)
-    for u in range(H):
-        spread = (t0 + u + 1) % tx == 0
-        ulo, uhi = ny, -1  # the union footprint's rows
-        for a in range(m):
-            ci = cells[u, a] % nx
-            cj = cells[u, a] // nx
-            bits = _span(ci - k, ci + k, 0)
-            jl = max(cj - k, 0)
-            jh = min(cj + k, ny - 1)
+    valid = _span(0, nx - 1, 0)
+    for u in range(cells.shape[0]):
+        out[u] = _step_one_word(maps, count, bounds, union, cells, u, (t0 + u + 1) % tx == 0,
+                                valid, nx, k)
+
+
+@njit(cache=True)
+def _step_one_word(maps, count, bounds, union, cells, u, spread, valid, nx, k):
+    """Step u of eq. 5.2 in place on maps of one word a row; returns sum_lam E_lam. The
+    step's union footprint is built once, as one word a row, and cleared from every map in
+    a single pass; the spread runs in place. The maps are indexed element by element, since a
+    row view costs a reference count each time. ``union`` is all zero between steps."""
+    n, ny, _ = maps.shape
+    ulo, uhi = ny, -1  # the union footprint's rows
+    for a in range(cells.shape[1]):
+        ci = cells[u, a] % nx
+        cj = cells[u, a] // nx
+        bits = _span(ci - k, ci + k, 0)
+        jl = max(cj - k, 0)
+        jh = min(cj + k, ny - 1)
+        for j in range(jl, jh + 1):
+            union[j, 0] |= bits
+        ulo = min(ulo, jl)
+        uhi = max(uhi, jh)
+    total = 0
+    for lam in range(n):
+        lo, hi = bounds[lam, 0], bounds[lam, 1]
+        if lo > hi:  # an empty map stays empty
+            continue
+        if spread:  # eq. 3.10, carrying each row's old word to the next row
+            lo, hi = max(lo - 1, 0), min(hi + 1, ny - 1)
+            above = _ZERO  # row lo - 1 is empty
+            c = 0
+            for j in range(lo, hi + 1):
+                w = maps[lam, j, 0]
+                v = w | (w << _ONE) | (w >> _ONE) | above
+                if j + 1 < ny:
+                    v |= maps[lam, j + 1, 0]
+                v &= valid
+                above = w
+                maps[lam, j, 0] = v
+                c += _popcount(v)
+            count[lam] = c
+        jl, jh = max(ulo, lo), min(uhi, hi)
+        removed = 0
+        for j in range(jl, jh + 1):
+            removed += _popcount(maps[lam, j, 0] & union[j, 0])
+        # removed == count: pushed to clear, the evader is found and keeps its cells
+        if 0 < removed < count[lam]:
             for j in range(jl, jh + 1):
-                union[j, 0] |= bits
-            ulo = min(ulo, jl)
-            uhi = max(uhi, jh)
-        total = 0
-        for lam in range(n):
-            lo, hi = bounds[lam, 0], bounds[lam, 1]
-            if lo > hi:  # an empty map stays empty
-                continue
-            if spread:  # eq. 3.10, carrying each row's old word to the next row
-                lo, hi = max(lo - 1, 0), min(hi + 1, ny - 1)
-                above = _ZERO  # row lo - 1 is empty
-                c = 0
-                for j in range(lo, hi + 1):
-                    w = maps[lam, j, 0]
-                    v = w | (w << _ONE) | (w >> _ONE) | above
-                    if j + 1 < ny:
-                        v |= maps[lam, j + 1, 0]
-                    v &= valid
-                    above = w
-                    maps[lam, j, 0] = v
-                    c += _popcount(v)
-                count[lam] = c
-            jl, jh = max(ulo, lo), min(uhi, hi)
-            removed = 0
-            for j in range(jl, jh + 1):
-                removed += _popcount(maps[lam, j, 0] & union[j, 0])
-            # removed == count: pushed to clear, the evader is found and keeps its cells
-            if 0 < removed < count[lam]:
-                for j in range(jl, jh + 1):
-                    maps[lam, j, 0] &= ~union[j, 0]
-                count[lam] -= removed
-                while maps[lam, lo, 0] == _ZERO:
-                    lo += 1
-                while maps[lam, hi, 0] == _ZERO:
-                    hi -= 1
-            bounds[lam, 0], bounds[lam, 1] = lo, hi
-            total += count[lam]
+                maps[lam, j, 0] &= ~union[j, 0]
+            count[lam] -= removed
+            while maps[lam, lo, 0] == _ZERO:
+                lo += 1
+            while maps[lam, hi, 0] == _ZERO:
+                hi -= 1
+        bounds[lam, 0], bounds[lam, 1] = lo, hi
+        total += count[lam]
+    for j in range(ulo, uhi + 1):
+        union[j, 0] = _ZERO
+    return total
+
+
+# Resuming eq. 5.2 (one word a row): the annealing keeps a reference plan's maps every
+# CHECKPOINT steps (the current plan's, as of the last accepted evaluation), and a candidate
+# whose cells first differ from the reference's at step s is evolved from the last checkpoint
+# at or before s. Rows outside a checkpoint's bounds hold stale words.
+CHECKPOINT = 5
+
+
+@njit(cache=True)
+def _save(saved, c, maps, count, bounds):
+    words, sizes, spans = saved
+    for lam in range(maps.shape[0]):
+        lo, hi = bounds[lam, 0], bounds[lam, 1]
+        for j in range(lo, hi + 1):
+            words[c, lam, j] = maps[lam, j, 0]
+        sizes[c, lam] = count[lam]
+        spans[c, lam, 0], spans[c, lam, 1] = lo, hi
+
+
+@njit(cache=True)
+def _restore(saved, c, maps, count, bounds):
+    """Checkpoint c into the workspace, zero outside its bounds."""
+    words, sizes, spans = saved
+    n, ny, _ = maps.shape
+    for lam in range(n):
+        lo, hi = spans[c, lam, 0], spans[c, lam, 1]
+        for j in range(ny):
+            maps[lam, j, 0] = words[c, lam, j] if lo <= j <= hi else _ZERO
+        count[lam] = sizes[c, lam]
+        bounds[lam, 0], bounds[lam, 1] = lo, hi
+
+
+@njit(cache=True)
+def _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws):
+    """Eq. 5.2's sums ``out`` along ``cells``, which equal the reference plan's cells before
+    step s. The reference's checkpoints and sums ``ref_out`` are valid up to step ``known``;
+    the steps from there to s extend them (s = H: ``cells`` become the reference)."""
+    maps, union, count, _, _, _, _, _, bounds = ws
+    H = cells.shape[0]
+    valid = _span(0, nx - 1, 0)
+    c0 = min(known, s) // CHECKPOINT
+    _restore(saved, c0, maps, count, bounds)
+    for u in range(c0 * CHECKPOINT):
+        out[u] = ref_out[u]
+    for u in range(c0 * CHECKPOINT, H):
+        total = _step_one_word(maps, count, bounds, union, cells, u, (t0 + u + 1) % tx == 0,
+                               valid, nx, k)
         out[u] = total
-        for j in range(ulo, uhi + 1):
-            union[j, 0] = _ZERO
+        if u < s:
+            ref_out[u] = total
+            if (u + 1) % CHECKPOINT == 0:
+                _save(saved, (u + 1) // CHECKPOINT, maps, count, bounds)
 
 
 @njit(cache=True)
@@ -353,18 +412,38 @@ def _cells_key(cells):
 
 
 @njit(cache=True)
+def _first_change(cells, cur_cells):
+    """The first step at which any agent's cell differs (H: none)."""
+    H, m = cells.shape
+    for u in range(H):
+        for a in range(m):
+            if cells[u, a] != cur_cells[u, a]:
+                return u
+    return H
+
+
+@njit(cache=True)
 def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, H, step,
-                   h, nx, ny, k, rows0, t0, tx):
+                   h, nx, ny, k, rows0, t0, tx, resume=True):
     """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation
     of section 6.2.4 (one agent: the mutations of section 4.4.2) and a geometric temperature
     schedule; returns the best plan seen, its lengths, its value (never worse than ``seqs0``)
     and the number of evaluations of eq. 5.2 (candidates whose cells per step -- all the
     value depends on, see :func:`_key` -- were met before in this run take their value from
-    a memo)."""
+    a memo). On grids at most 64 cells wide an evaluation resumes from a checkpoint of the
+    last accepted plan that was evaluated, the last one before the first step where the
+    candidate's cells differ from that plan's (the same sums; ``resume=False`` evolves every
+    candidate from the start, for the tests)."""
     m = n0.shape[0]
     n_cand = cand_x.shape[0]
     out = np.empty(H, dtype=np.int64)
     ws = _workspace(rows0, m, k)
+    resume = resume and rows0.shape[2] == 1
+    n, ny_, _ = rows0.shape
+    n_saved = H // CHECKPOINT + 1 if resume else 1
+    saved = (np.empty((n_saved, n, ny_), dtype=np.uint64), np.empty((n_saved, n), dtype=np.int64),
+             np.empty((n_saved, n, 2), dtype=np.int64))
+    ref_out = np.empty(H, dtype=np.int64)  # the reference plan's sums, valid before step known
     # two memos: on the plan's reachable vertices (cheap to key) and on its cells per step
     # (different vertices can give the same cells)
     plans = kernels.new_memo(iterations + 1)
@@ -373,18 +452,30 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     n_cur = n0.copy()
     kernels.copy_plan(cur, n_cur, seqs0, n0)
     need = H * step
-    v_cur = _value(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out,
-                   ws)
-    kernels.store(plans, _key(cur, n_cur, cand_x, cand_y, x0, y0, need), v_cur)
+    # the cells of the plan the checkpoints are of (valid up to step known), and the current
+    # plan's while known (a memo hit leaves an accepted plan's cells uncomputed)
+    ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+    if resume:
+        maps, union, count, _, _, _, _, _, bounds = ws
+        for j in range(ny_):
+            union[j, 0] = _ZERO
+        _load_maps(rows0, maps, count, bounds)
+        _save(saved, 0, maps, count, bounds)
+        _resume(saved, 0, H, ref_cells, t0, tx, nx, k, ref_out, out, ws)
+    else:
+        _steps(rows0, ref_cells, t0, tx, nx, k, out, ws)
+    known = H
+    cur_cells = ref_cells.copy()
+    cur_known = True
+    v_cur = -float(out.sum()) / H
+    cur_key = _key(cur, n_cur, cand_x, cand_y, x0, y0, need)
+    kernels.store(plans, cur_key, v_cur)
     evaluations = 1
     best = cur.copy()
     n_best = n_cur.copy()
     v_best = v_cur
     trial = np.empty((m, cap), dtype=np.int64)
     n_trial = np.empty(m, dtype=np.int64)
-    # the current plan's cells, while known (a memo hit leaves the accepted plan's unknown)
-    cur_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
-    cur_known = True
     cells = np.empty((H, m), dtype=np.int64)
     for it in range(iterations):
         kernels.copy_plan(trial, n_trial, cur, n_cur)
@@ -392,6 +483,8 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
         key = _key(trial, n_trial, cand_x, cand_y, x0, y0, need)
         v, found = kernels.recall(plans, key)
         have_cells = not found
+        evaluated = False
+        s = H
         if not found:
             if cur_known:
                 cells[:] = cur_cells
@@ -403,17 +496,30 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
             cells_key = _cells_key(cells)
             v, found = kernels.recall(paths, cells_key)
             if not found:
-                _steps(rows0, cells, t0, tx, nx, k, out, ws)
+                if resume:
+                    s = _first_change(cells, ref_cells)
+                    _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws)
+                    known = max(known, s)
+                else:
+                    _steps(rows0, cells, t0, tx, nx, k, out, ws)
                 v = -float(out.sum()) / H
                 evaluations += 1
+                evaluated = True
                 kernels.store(paths, cells_key, v)
             kernels.store(plans, key, v)
         if kernels.accept(v, v_cur, 1.0, kernels.temperature(t_start, t_end, it, iterations)):
             kernels.copy_plan(cur, n_cur, trial, n_trial)
             v_cur = v
-            cur_known = have_cells
-            if have_cells:
-                cur_cells[:] = cells
+            # the same key: the same reachable vertices, so the same cells
+            if key[0] != cur_key[0] or key[1] != cur_key[1]:
+                cur_key = key
+                cur_known = have_cells
+                if have_cells:
+                    cur_cells[:] = cells
+                if evaluated and resume:  # the accepted plan becomes the reference
+                    _resume(saved, s, H, cells, t0, tx, nx, k, ref_out, out, ws)
+                    ref_cells[:] = cells
+                    known = H
             if v > v_best:
                 kernels.copy_plan(best, n_best, trial, n_trial)
                 v_best = v

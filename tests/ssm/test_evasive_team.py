@@ -265,3 +265,38 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
             for a in planned:
                 made[a] = prediction(a)
     assert partial > 5 and wider_only > 10, (partial, wider_only)
+
+
+@pytest.mark.parametrize(("agents", "seed", "steps"), [(1, 2, 30), (3, 5, 60), (5, 8, 110)])
+def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
+    """Evolving a candidate from the current plan's last checkpoint before its cells change
+    gives every candidate the value it has evolved from the start: the same best plan, value
+    and number of evaluations, from the same draws."""
+    from ssm.planners import evasive_kernels, kernels
+    from ssm.planners.model import pack
+    from ssm.planners.policies import CAPACITY
+
+    loop = MissionLoop(load_scenario(CASE, {**FAST, "agents.count": agents,
+                                            "time.duration": 40.0}), seed=seed)
+    loop.start()
+    for _ in range(steps):
+        if (trigger := loop.step()) and not loop.done:
+            loop.replan(trigger)
+    state = loop.planning_state("test")
+    model = PlanModel.from_state(state, 0.0, agents=tuple(range(agents)))
+    objective = DynamicObjective(model, state.maps, state.step)
+    assert objective.rows.shape[2] == 1  # one word a row: the resumed path
+    packed, n = pack([model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(agents)],
+                     CAPACITY)
+    runs = []
+    for resume in (True, False):
+        kernels.seed(seed)
+        runs.append(evasive_kernels.anneal_dynamic(packed, n, CAPACITY, 4000, 0.3, 0.003,
+                                                   *objective._args(), resume))
+    (best, n_best, value, evaluations), (best0, n_best0, value0, evaluations0) = runs
+    assert list(n_best) == list(n_best0)
+    assert all(list(best[a, : n_best[a]]) == list(best0[a, : n_best0[a]])
+               for a in range(agents))
+    assert value == value0 and evaluations == evaluations0
+    assert evaluations > 100  # enough candidates evolved to exercise the checkpoints
+    assert objective([best[a, : n_best[a]] for a in range(agents)]) == value
