@@ -439,9 +439,9 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     out = np.empty(H, dtype=np.int64)
     ws = _workspace(rows0, m, k)
     resume = resume and rows0.shape[2] == 1
-    n, ny_, _ = rows0.shape
+    n = rows0.shape[0]
     n_saved = H // CHECKPOINT + 1 if resume else 1
-    saved = (np.empty((n_saved, n, ny_), dtype=np.uint64), np.empty((n_saved, n), dtype=np.int64),
+    saved = (np.empty((n_saved, n, ny), dtype=np.uint64), np.empty((n_saved, n), dtype=np.int64),
              np.empty((n_saved, n, 2), dtype=np.int64))
     ref_out = np.empty(H, dtype=np.int64)  # the reference plan's sums, valid before step known
     # two memos: on the plan's reachable vertices (cheap to key) and on its cells per step
@@ -457,7 +457,7 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
     if resume:
         maps, union, count, _, _, _, _, _, bounds = ws
-        for j in range(ny_):
+        for j in range(ny):
             union[j, 0] = _ZERO
         _load_maps(rows0, maps, count, bounds)
         _save(saved, 0, maps, count, bounds)
