@@ -152,14 +152,22 @@ def _steps(rows0, cells, t0, tx, nx, k, out, ws):
 def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
     """:func:`_steps_words` for grids at most 64 cells wide (every grid of the thesis), the
     same sums in about half the time (:func:`_step_one_word`)."""
-    maps, union, count, _, _, _, _, _, bounds = ws  # the spread's scratch rows hold the union
-    for j in range(union.shape[0]):
-        union[j, 0] = _ZERO
-    _load_maps(rows0, maps, count, bounds)
+    maps, union, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
     valid = _span(0, nx - 1, 0)
     for u in range(cells.shape[0]):
         out[u] = _step_one_word(maps, count, bounds, union, cells, u, (t0 + u + 1) % tx == 0,
                                 valid, nx, k)
+
+
+@njit(cache=True)
+def _start_one_word(rows0, ws):
+    """The maps ``rows0`` into the workspace of :func:`_step_one_word` (the spread's scratch
+    rows hold the union footprint, all zero); returns the workspace."""
+    maps, union, count, _, _, _, _, _, bounds = ws
+    for j in range(union.shape[0]):
+        union[j, 0] = _ZERO
+    _load_maps(rows0, maps, count, bounds)
+    return ws
 
 
 @njit(cache=True)
@@ -456,10 +464,7 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     # plan's while known (a memo hit leaves an accepted plan's cells uncomputed)
     ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
     if resume:
-        maps, union, count, _, _, _, _, _, bounds = ws
-        for j in range(ny):
-            union[j, 0] = _ZERO
-        _load_maps(rows0, maps, count, bounds)
+        maps, _, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
         _save(saved, 0, maps, count, bounds)
         _resume(saved, 0, H, ref_cells, t0, tx, nx, k, ref_out, out, ws)
     else:
