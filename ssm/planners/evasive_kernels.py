@@ -420,12 +420,12 @@ def _cells_key(cells):
 
 
 @njit(cache=True)
-def _first_change(cells, cur_cells):
-    """The first step at which any agent's cell differs (H: none)."""
+def _first_change(cells, ref_cells):
+    """The first step at which any agent's cell differs from the reference plan's (H: none)."""
     H, m = cells.shape
     for u in range(H):
         for a in range(m):
-            if cells[u, a] != cur_cells[u, a]:
+            if cells[u, a] != ref_cells[u, a]:
                 return u
     return H
 

@@ -269,9 +269,9 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
 
 @pytest.mark.parametrize(("agents", "seed", "steps"), [(1, 2, 30), (3, 5, 60), (5, 8, 110)])
 def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
-    """Evolving a candidate from the current plan's last checkpoint before its cells change
-    gives every candidate the value it has evolved from the start: the same best plan, value
-    and number of evaluations, from the same draws."""
+    """Evolving a candidate from the reference plan's (the last accepted plan evaluated) last
+    checkpoint before their cells part gives every candidate the value it has evolved from the
+    start: the same best plan, value and number of evaluations, from the same draws."""
     from ssm.planners import evasive_kernels, kernels
     from ssm.planners.model import pack
     from ssm.planners.policies import CAPACITY
