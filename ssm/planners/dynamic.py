@@ -127,9 +127,12 @@ class DynamicObjective:
         from numba's generator (:func:`ssm.planners.kernels.seed`). Returns the best plan seen
         and its value."""
         packed, n = pack([s[:CAPACITY] for s in seqs0], CAPACITY)
+        # stopping a rejected candidate early pays in a joint search, where evaluations are
+        # most of the run; a lone pursuer's run is mostly memo look-ups, which it slows
+        # (docs/performance.md)
         best, n_best, value, self.evaluations = evasive_kernels.anneal_dynamic(
             packed, n, CAPACITY, schedule.iterations, schedule.t_start, schedule.t_end,
-            *self._args())
+            *self._args(), True, len(n) > 1)
         return [best[a, : n_best[a]].copy() for a in range(len(n_best))], float(value)
 
 

@@ -105,7 +105,7 @@ def uncertainty_steps(rows0, cells, t0, tx, nx, k, out):
     :meth:`ssm.occupancy.PackedLayout.trajectory` with ``detect=True`` -- spread at t = i T_x
     (eq. 3.10), clear the union footprint (eq. 3.11), and a map that would lose all its
     cells is the foresight evader found: it keeps its cells, which all lie inside Delta."""
-    _steps(rows0, cells, t0, tx, nx, k, out, _workspace(rows0, cells.shape[1], k))
+    _steps(rows0, cells, t0, tx, nx, k, out, _workspace(rows0, cells.shape[1], k), _rule())
 
 
 @njit(cache=True)
@@ -140,23 +140,125 @@ def _load_maps(rows0, maps, count, bounds):
         bounds[lam, 0], bounds[lam, 1] = lo, hi
 
 
+# Rejecting a candidate before its sums are all in (grids one word a row). Algorithm 5
+# draws its uniform only for a downhill candidate, after the evaluation; the annealing makes
+# that same draw as soon as the candidate is surely downhill, and stops evolving it once the
+# draw rejects even the best value its remaining steps allow. The decisions, and the draws,
+# are those of evaluating every candidate to the end. A rule is a float array:
+_FLOOR, _V_CUR, _TEMP, _DRAWN, _U, _THR, _BOUND = range(7)
+
+
 @njit(cache=True)
-def _steps(rows0, cells, t0, tx, nx, k, out, ws):
+def _rule(floor=0, v_cur=-math.inf, temp=1.0):
+    """A rejection rule against the current value ``v_cur`` at temperature ``temp``; every
+    step's sum is at least ``floor``. The default never rejects (a full evaluation)."""
+    rule = np.zeros(7)
+    rule[_FLOOR], rule[_V_CUR], rule[_TEMP] = floor, v_cur, temp
+    return rule
+
+
+@njit(cache=True)
+def _draw(rule):
+    """Algorithm 5's uniform for a downhill candidate, and the value below which it rejects
+    (approximately: the exact test is :func:`_accept`'s)."""
+    r = kernels.uniform()
+    rule[_DRAWN], rule[_U] = 1.0, r
+    thr = rule[_V_CUR] + rule[_TEMP] * math.log(r) if r > 0.0 else -math.inf
+    rule[_THR] = thr + 1e-9 * (1.0 + abs(thr))
+
+
+@njit(cache=True)
+def _accept(v, rule):
+    """:func:`ssm.planners.kernels.accept` (k_B = 1) of value v, with the uniform drawn
+    early if it was."""
+    if v >= rule[_V_CUR]:
+        return True
+    if rule[_DRAWN] == 0.0:
+        _draw(rule)
+    return rule[_U] <= math.exp(-(rule[_V_CUR] - v) / rule[_TEMP])
+
+
+@njit(cache=True)
+def _rejected(part, u, H, rule):
+    """Whether the candidate whose sums through step u add to ``part`` is surely rejected:
+    its value is at most -(part + floor (H - 1 - u)) / H, since no map empties (a map
+    pushed to clear keeps its cells), and the test rejects that bound (kept in the rule)."""
+    v_up = -float(part + int(rule[_FLOOR]) * (H - 1 - u)) / H
+    if v_up >= rule[_V_CUR]:
+        return False
+    if rule[_DRAWN] == 0.0:
+        _draw(rule)
+    if v_up > rule[_THR] or _accept(v_up, rule):
+        return False
+    rule[_BOUND] = v_up
+    return True
+
+
+@njit(cache=True)
+def _new_memo(size):
+    """:func:`ssm.planners.kernels.new_memo` whose entries are values or, for candidates
+    stopped early, the bounds they were rejected on (``exact`` False)."""
+    index, second, values = kernels.new_memo(size)
+    return index, second, values, np.zeros(values.shape[0], dtype=np.bool_)
+
+
+@njit(cache=True)
+def _keep(memo, key, slot, v, exact):
+    """Keep v under ``key``, as :func:`ssm.planners.kernels.store` does, or at ``slot`` if
+    the key has one (a bound: a value, or a later bound, replaces it)."""
+    if slot < 0:
+        slot = kernels.store(memo, key, v)
+        if slot < 0:
+            return
+    memo[2][slot] = v
+    memo[3][slot] = exact
+
+
+@njit(cache=True)
+def _rejected_on(memo, slot, rule):
+    """Whether a candidate stopped early before is rejected on the bound it was stopped on
+    (below the current value the draw is due; a bound that no longer rejects is evaluated)."""
+    bound = memo[2][slot]
+    return bound < rule[_V_CUR] and not _accept(bound, rule)
+
+
+@njit(cache=True)
+def _nonempty(rows0):
+    """The number of non-empty maps: the least sum of any step of eq. 5.2."""
+    c = 0
+    for lam in range(rows0.shape[0]):
+        for j in range(rows0.shape[1]):
+            if not _row_empty(rows0[lam], j):
+                c += 1
+                break
+    return c
+
+
+@njit(cache=True)
+def _steps(rows0, cells, t0, tx, nx, k, out, ws, rule):
+    """Eq. 5.2's sums into ``out``; returns how many steps were evolved (H unless ``rule``
+    rejected the plan first, on grids one word a row)."""
     if rows0.shape[2] == 1:
-        _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws)
-    else:
-        _steps_words(rows0, cells, t0, tx, nx, k, out, ws)
+        return _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws, rule)
+    _steps_words(rows0, cells, t0, tx, nx, k, out, ws)
+    return cells.shape[0]
 
 
 @njit(cache=True)
-def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws):
+def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws, rule):
     """:func:`_steps_words` for grids at most 64 cells wide (every grid of the thesis), the
     same sums in about half the time (:func:`_step_one_word`)."""
     maps, union, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
     valid = _span(0, nx - 1, 0)
-    for u in range(cells.shape[0]):
+    H = cells.shape[0]
+    part = 0
+    for u in range(H):
         out[u] = _step_one_word(maps, count, bounds, union, cells, u, (t0 + u + 1) % tx == 0,
                                 valid, nx, k)
+        part += out[u]
+        if _rejected(part, u, H, rule):
+            return u + 1
+    return H
 
 
 @njit(cache=True)
@@ -259,25 +361,32 @@ def _restore(saved, c, maps, count, bounds):
 
 
 @njit(cache=True)
-def _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws):
+def _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws, rule):
     """Eq. 5.2's sums ``out`` along ``cells``, which equal the reference plan's cells before
     step s. The reference's checkpoints and sums ``ref_out`` are valid up to step ``known``;
-    the steps from there to s extend them (s = H: ``cells`` become the reference)."""
+    the steps from there to s extend them (s = H: ``cells`` become the reference). Returns
+    how many steps' sums are in ``out`` (H unless ``rule`` rejected the plan first)."""
     maps, union, count, _, _, _, _, _, bounds = ws
     H = cells.shape[0]
     valid = _span(0, nx - 1, 0)
     c0 = min(known, s) // CHECKPOINT
     _restore(saved, c0, maps, count, bounds)
+    part = 0
     for u in range(c0 * CHECKPOINT):
         out[u] = ref_out[u]
+        part += out[u]
     for u in range(c0 * CHECKPOINT, H):
         total = _step_one_word(maps, count, bounds, union, cells, u, (t0 + u + 1) % tx == 0,
                                valid, nx, k)
         out[u] = total
+        part += total
         if u < s:
             ref_out[u] = total
             if (u + 1) % CHECKPOINT == 0:
                 _save(saved, (u + 1) // CHECKPOINT, maps, count, bounds)
+        if _rejected(part, u, H, rule):
+            return u + 1
+    return H
 
 
 @njit(cache=True)
@@ -377,7 +486,7 @@ def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, ste
 @njit(cache=True)
 def _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws):
     cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
-    _steps(rows0, cells, t0, tx, nx, k, out, ws)
+    _steps(rows0, cells, t0, tx, nx, k, out, ws, _rule())
     return -float(out.sum()) / H
 
 
@@ -432,30 +541,35 @@ def _first_change(cells, ref_cells):
 
 @njit(cache=True)
 def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, H, step,
-                   h, nx, ny, k, rows0, t0, tx, resume=True):
+                   h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
     """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation
     of section 6.2.4 (one agent: the mutations of section 4.4.2) and a geometric temperature
     schedule; returns the best plan seen, its lengths, its value (never worse than ``seqs0``)
-    and the number of evaluations of eq. 5.2 (candidates whose cells per step -- all the
-    value depends on, see :func:`_key` -- were met before in this run take their value from
-    a memo). On grids at most 64 cells wide an evaluation resumes from a checkpoint of the
-    last accepted plan that was evaluated, the last one before the first step where the
-    candidate's cells differ from that plan's (the same sums; ``resume=False`` evolves every
-    candidate from the start, for the tests)."""
+    and the number of evaluations of eq. 5.2 begun (candidates whose cells per step -- all
+    the value depends on, see :func:`_key` -- were met before in this run take their value
+    from a memo). On grids at most 64 cells wide an evaluation resumes from a checkpoint of
+    the last accepted plan that was evaluated, the last one before the first step where the
+    candidate's cells differ from that plan's, and stops once the candidate is surely
+    rejected (:func:`_rejected`; a memo keeps the bound it was rejected on). Neither changes
+    a decision or a draw; ``resume=False`` evolves every candidate from the start and
+    ``early=False`` to the end, for the tests."""
     m = n0.shape[0]
     n_cand = cand_x.shape[0]
     out = np.empty(H, dtype=np.int64)
     ws = _workspace(rows0, m, k)
-    resume = resume and rows0.shape[2] == 1
+    one_word = rows0.shape[2] == 1
+    resume = resume and one_word
+    early = early and one_word
+    floor = _nonempty(rows0)
     n = rows0.shape[0]
     n_saved = H // CHECKPOINT + 1 if resume else 1
     saved = (np.empty((n_saved, n, ny), dtype=np.uint64), np.empty((n_saved, n), dtype=np.int64),
              np.empty((n_saved, n, 2), dtype=np.int64))
     ref_out = np.empty(H, dtype=np.int64)  # the reference plan's sums, valid before step known
-    # two memos: on the plan's reachable vertices (cheap to key) and on its cells per step
-    # (different vertices can give the same cells)
-    plans = kernels.new_memo(iterations + 1)
-    paths = kernels.new_memo(iterations + 1)
+    # values (or the bounds of candidates stopped early) on the plan's reachable vertices
+    # (cheap to key) and on its cells per step (different vertices can give the same cells)
+    plans = _new_memo(iterations + 1)
+    paths = _new_memo(iterations + 1)
     cur = np.empty((m, cap), dtype=np.int64)
     n_cur = n0.copy()
     kernels.copy_plan(cur, n_cur, seqs0, n0)
@@ -463,18 +577,19 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     # the cells of the plan the checkpoints are of (valid up to step known), and the current
     # plan's while known (a memo hit leaves an accepted plan's cells uncomputed)
     ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+    full = _rule()
     if resume:
-        maps, _, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
-        _save(saved, 0, maps, count, bounds)
-        _resume(saved, 0, H, ref_cells, t0, tx, nx, k, ref_out, out, ws)
+        maps, _, count, _, _, _, _, _, bounds_ = _start_one_word(rows0, ws)
+        _save(saved, 0, maps, count, bounds_)
+        _resume(saved, 0, H, ref_cells, t0, tx, nx, k, ref_out, out, ws, full)
     else:
-        _steps(rows0, ref_cells, t0, tx, nx, k, out, ws)
+        _steps(rows0, ref_cells, t0, tx, nx, k, out, ws, full)
     known = H
     cur_cells = ref_cells.copy()
     cur_known = True
     v_cur = -float(out.sum()) / H
     cur_key = _key(cur, n_cur, cand_x, cand_y, x0, y0, need)
-    kernels.store(plans, cur_key, v_cur)
+    _keep(plans, cur_key, -1, v_cur, True)
     evaluations = 1
     best = cur.copy()
     n_best = n_cur.copy()
@@ -482,15 +597,22 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     trial = np.empty((m, cap), dtype=np.int64)
     n_trial = np.empty(m, dtype=np.int64)
     cells = np.empty((H, m), dtype=np.int64)
+    rule = _rule(floor)  # this iteration's acceptance test
     for it in range(iterations):
         kernels.copy_plan(trial, n_trial, cur, n_cur)
         kernels.mutate_joint(trial, n_trial, cap, n_cand)
+        rule[_V_CUR] = v_cur
+        rule[_TEMP] = kernels.temperature(t_start, t_end, it, iterations)
+        rule[_DRAWN] = 0.0
         key = _key(trial, n_trial, cand_x, cand_y, x0, y0, need)
-        v, found = kernels.recall(plans, key)
-        have_cells = not found
-        evaluated = False
+        slot = kernels.slot_of(plans, key)
+        found = slot >= 0 and plans[3][slot]
+        v = plans[2][slot] if found else 0.0
+        rejected = slot >= 0 and not found and _rejected_on(plans, slot, rule)
+        evaluated = have_cells = False
         s = H
-        if not found:
+        if not found and not rejected:
+            have_cells = True
             if cur_known:
                 cells[:] = cur_cells
                 _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step,
@@ -499,20 +621,33 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
                 cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, H, step, h, nx,
                                        ny)
             cells_key = _cells_key(cells)
-            v, found = kernels.recall(paths, cells_key)
-            if not found:
-                if resume:
-                    s = _first_change(cells, ref_cells)
-                    _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws)
-                    known = max(known, s)
-                else:
-                    _steps(rows0, cells, t0, tx, nx, k, out, ws)
-                v = -float(out.sum()) / H
-                evaluations += 1
-                evaluated = True
-                kernels.store(paths, cells_key, v)
-            kernels.store(plans, key, v)
-        if kernels.accept(v, v_cur, 1.0, kernels.temperature(t_start, t_end, it, iterations)):
+            at = kernels.slot_of(paths, cells_key)
+            found = at >= 0 and paths[3][at]
+            if found:
+                v = paths[2][at]
+            else:
+                rejected = at >= 0 and _rejected_on(paths, at, rule)
+                if not rejected:
+                    stop = rule if early else full
+                    if resume:
+                        s = _first_change(cells, ref_cells)
+                        done = _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws,
+                                       stop)
+                        known = max(known, min(s, done))
+                    else:
+                        done = _steps(rows0, cells, t0, tx, nx, k, out, ws, stop)
+                    evaluations += 1
+                    rejected = done < H
+                    if rejected:  # under both keys, as the values are
+                        _keep(plans, key, slot, stop[_BOUND], False)
+                        _keep(paths, cells_key, at, stop[_BOUND], False)
+                    else:
+                        v = -float(out.sum()) / H
+                        evaluated = True
+                        _keep(paths, cells_key, at, v, True)
+            if not rejected:
+                _keep(plans, key, slot, v, True)
+        if not rejected and _accept(v, rule):
             kernels.copy_plan(cur, n_cur, trial, n_trial)
             v_cur = v
             # the same key: the same reachable vertices, so the same cells
@@ -522,7 +657,7 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
                 if have_cells:
                     cur_cells[:] = cells
                 if evaluated and resume:  # the accepted plan becomes the reference
-                    _resume(saved, s, H, cells, t0, tx, nx, k, ref_out, out, ws)
+                    _resume(saved, s, H, cells, t0, tx, nx, k, ref_out, out, ws, full)
                     ref_cells[:] = cells
                     known = H
             if v > v_best:

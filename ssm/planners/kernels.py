@@ -832,27 +832,36 @@ def new_memo(size):
 
 
 @njit(cache=True)
-def recall(memo, key):
-    """(value, True) if ``key`` is in the memo, else (0.0, False)."""
-    index, second, values = memo
+def slot_of(memo, key):
+    """The slot of ``key`` in the memo, or -1."""
+    index, second = memo[0], memo[1]
     a, b = key
     slot = index[a] if a in index else -1  # noqa: SIM401 -- get() is Optional in numba
-    if slot >= 0 and second[slot] == b:
-        return values[slot], True
+    return slot if slot >= 0 and second[slot] == b else -1
+
+
+@njit(cache=True)
+def recall(memo, key):
+    """(value, True) if ``key`` is in the memo, else (0.0, False)."""
+    slot = slot_of(memo, key)
+    if slot >= 0:
+        return memo[2][slot], True
     return 0.0, False
 
 
 @njit(cache=True)
 def store(memo, key, v):
     """Keep v under ``key`` unless its first hash is taken (by a different second one: then
-    nothing is kept) or the memo is full."""
-    index, second, values = memo
+    nothing is kept) or the memo is full; returns its slot (-1: not kept)."""
+    index, second, values = memo[0], memo[1], memo[2]
     a, b = key
-    if a not in index and len(index) < second.shape[0]:
-        slot = len(index)
-        index[a] = slot
-        second[slot] = b
-        values[slot] = v
+    if a in index or len(index) >= second.shape[0]:
+        return -1
+    slot = len(index)
+    index[a] = slot
+    second[slot] = b
+    values[slot] = v
+    return slot
 
 
 @njit(cache=True)
@@ -868,6 +877,12 @@ def temperature(t_start, t_end, it, iterations):
     """The geometric schedule of Algorithm 5: t_start at the first iteration, t_end at the
     last."""
     return t_start * (t_end / t_start) ** (it / max(iterations - 1, 1))
+
+
+@njit(cache=True)
+def uniform():
+    """One draw from numba's generator (seeded by :func:`seed`), in [0, 1)."""
+    return np.random.random()
 
 
 @njit(cache=True)

@@ -300,3 +300,85 @@ def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
     assert value == value0 and evaluations == evaluations0
     assert evaluations > 100  # enough candidates evolved to exercise the checkpoints
     assert objective([best[a, : n_best[a]] for a in range(agents)]) == value
+
+
+@pytest.mark.parametrize(("agents", "seed", "steps"), [(1, 3, 40), (3, 4, 60), (5, 6, 100)])
+def test_early_rejection_changes_no_decision_and_no_draw(agents, seed, steps):
+    """Stopping a candidate's evolution once Algorithm 5's test surely rejects it gives the
+    run that evolves every candidate to the end: the same best plan and value, and the same
+    draws (the generator is where the full run leaves it), on fewer steps."""
+    from ssm.planners import evasive_kernels, kernels
+    from ssm.planners.model import pack
+    from ssm.planners.policies import CAPACITY
+
+    loop = MissionLoop(load_scenario(CASE, {**FAST, "agents.count": agents,
+                                            "time.duration": 40.0}), seed=seed)
+    loop.start()
+    for _ in range(steps):
+        if (trigger := loop.step()) and not loop.done:
+            loop.replan(trigger)
+    state = loop.planning_state("test")
+    model = PlanModel.from_state(state, 0.0, agents=tuple(range(agents)))
+    objective = DynamicObjective(model, state.maps, state.step)
+    packed, n = pack([model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(agents)],
+                     CAPACITY)
+    runs = []
+    for early in (True, False):
+        for resume in (True, False):
+            kernels.seed(seed)
+            run = evasive_kernels.anneal_dynamic(packed, n, CAPACITY, 4000, 0.3, 0.003,
+                                                 *objective._args(), resume, early)
+            runs.append((run, kernels.uniform()))
+    (best, n_best, value, _), draw = runs[0]
+    for (best0, n_best0, value0, _), draw0 in runs[1:]:
+        assert list(n_best) == list(n_best0)
+        assert all(list(best[a, : n_best[a]]) == list(best0[a, : n_best0[a]])
+                   for a in range(agents))
+        assert value == value0 and draw == draw0
+    # with and without the checkpoints, the same candidates are stopped at the same steps
+    assert runs[0][0][3] == runs[1][0][3] and runs[2][0][3] == runs[3][0][3]
+
+
+def test_a_candidate_is_rejected_early_only_on_a_bound_its_value_meets():
+    """After the early stop the uniform is drawn, the stored bound is at least the value the
+    full evolution gives, and Algorithm 5's test rejects that value with that uniform; the
+    sums evolved so far are the full evolution's."""
+    from ssm.planners import evasive_kernels as ek
+    from ssm.planners import kernels
+
+    loop = MissionLoop(load_scenario(CASE, {**FAST, "time.duration": 40.0}), seed=2)
+    loop.start()
+    for _ in range(60):
+        if (trigger := loop.step()) and not loop.done:
+            loop.replan(trigger)
+    state = loop.planning_state("test")
+    model = PlanModel.from_state(state, 0.0, agents=tuple(range(state.n_agents)))
+    objective = DynamicObjective(model, state.maps, state.step)
+    rows, H = objective.rows, model.H
+    rng = np.random.default_rng(5)
+    floor = ek._nonempty(rows)
+    assert floor == int(np.count_nonzero(state.maps.maps.any(axis=1)))
+    stopped = 0
+    for trial in range(40):
+        cells = rng.integers(0, model.nx * model.ny, size=(H, state.n_agents))
+        ws = ek._workspace(rows, state.n_agents, model.k)
+        full = np.empty(H, dtype=np.int64)
+        assert ek._steps(rows, cells, state.step, objective.tx, model.nx, model.k, full, ws,
+                         ek._rule()) == H
+        v = -float(full.sum()) / H
+        assert full.min() >= floor
+        kernels.seed(trial)
+        rule = ek._rule(floor, v + float(rng.uniform(0.0, 2.0)), float(rng.uniform(0.01, 1.0)))
+        out = np.empty(H, dtype=np.int64)
+        done = ek._steps(rows, cells, state.step, objective.tx, model.nx, model.k, out, ws,
+                         rule)
+        assert list(out[:done]) == list(full[:done])
+        if done < H:
+            stopped += 1
+            assert rule[ek._DRAWN] == 1.0 and rule[ek._BOUND] >= v
+            assert not ek._accept(v, rule)
+        else:  # ran to the end: the test on the full value decides, with the same draw
+            kernels.seed(trial)
+            assert ek._accept(v, rule) == kernels.accept(v, rule[ek._V_CUR], 1.0,
+                                                         rule[ek._TEMP])
+    assert 5 < stopped < 40
