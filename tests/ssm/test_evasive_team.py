@@ -267,15 +267,9 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
     assert partial > 5 and wider_only > 10, (partial, wider_only)
 
 
-@pytest.mark.parametrize(("agents", "seed", "steps"), [(1, 2, 30), (3, 5, 60), (5, 8, 110)])
-def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
-    """Evolving a candidate from the reference plan's (the last accepted plan evaluated) last
-    checkpoint before their cells part gives every candidate the value it has evolved from the
-    start: the same best plan, value and number of evaluations, from the same draws."""
-    from ssm.planners import evasive_kernels, kernels
-    from ssm.planners.model import pack
-    from ssm.planners.policies import CAPACITY
-
+def _annealing_state(agents: int, seed: int, steps: int):
+    """A pursuer team's planning state after ``steps`` steps of a mission, its model and
+    eq. 5.2's objective on it."""
     loop = MissionLoop(load_scenario(CASE, {**FAST, "agents.count": agents,
                                             "time.duration": 40.0}), seed=seed)
     loop.start()
@@ -285,6 +279,19 @@ def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
     state = loop.planning_state("test")
     model = PlanModel.from_state(state, 0.0, agents=tuple(range(agents)))
     objective = DynamicObjective(model, state.maps, state.step)
+    return state, model, objective
+
+
+@pytest.mark.parametrize(("agents", "seed", "steps"), [(1, 2, 30), (3, 5, 60), (5, 8, 110)])
+def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
+    """Evolving a candidate from the reference plan's (the last accepted plan evaluated) last
+    checkpoint before their cells part gives every candidate the value it has evolved from the
+    start: the same best plan, value and number of evaluations, from the same draws."""
+    from ssm.planners import evasive_kernels, kernels
+    from ssm.planners.model import pack
+    from ssm.planners.policies import CAPACITY
+
+    _, model, objective = _annealing_state(agents, seed, steps)
     assert objective.rows.shape[2] == 1  # one word a row: the resumed path
     packed, n = pack([model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(agents)],
                      CAPACITY)
@@ -306,20 +313,12 @@ def test_resumed_eq_5_2_gives_the_annealing_the_same_run(agents, seed, steps):
 def test_early_rejection_changes_no_decision_and_no_draw(agents, seed, steps):
     """Stopping a candidate's evolution once Algorithm 5's test surely rejects it gives the
     run that evolves every candidate to the end: the same best plan and value, and the same
-    draws (the generator is where the full run leaves it), on fewer steps."""
+    draws (the generator is where the full run leaves it)."""
     from ssm.planners import evasive_kernels, kernels
     from ssm.planners.model import pack
     from ssm.planners.policies import CAPACITY
 
-    loop = MissionLoop(load_scenario(CASE, {**FAST, "agents.count": agents,
-                                            "time.duration": 40.0}), seed=seed)
-    loop.start()
-    for _ in range(steps):
-        if (trigger := loop.step()) and not loop.done:
-            loop.replan(trigger)
-    state = loop.planning_state("test")
-    model = PlanModel.from_state(state, 0.0, agents=tuple(range(agents)))
-    objective = DynamicObjective(model, state.maps, state.step)
+    _, model, objective = _annealing_state(agents, seed, steps)
     packed, n = pack([model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(agents)],
                      CAPACITY)
     runs = []
@@ -346,14 +345,7 @@ def test_a_candidate_is_rejected_early_only_on_a_bound_its_value_meets():
     from ssm.planners import evasive_kernels as ek
     from ssm.planners import kernels
 
-    loop = MissionLoop(load_scenario(CASE, {**FAST, "time.duration": 40.0}), seed=2)
-    loop.start()
-    for _ in range(60):
-        if (trigger := loop.step()) and not loop.done:
-            loop.replan(trigger)
-    state = loop.planning_state("test")
-    model = PlanModel.from_state(state, 0.0, agents=tuple(range(state.n_agents)))
-    objective = DynamicObjective(model, state.maps, state.step)
+    state, model, objective = _annealing_state(3, 2, 60)
     rows, H = objective.rows, model.H
     rng = np.random.default_rng(5)
     floor = ek._nonempty(rows)
