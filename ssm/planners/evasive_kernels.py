@@ -361,15 +361,16 @@ def _restore(saved, c, maps, count, bounds):
 
 
 @njit(cache=True)
-def _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws, rule):
+def _resume(saved, s, record, cells, t0, tx, nx, k, ref_out, out, ws, rule):
     """Eq. 5.2's sums ``out`` along ``cells``, which equal the reference plan's cells before
-    step s. The reference's checkpoints and sums ``ref_out`` are valid up to step ``known``;
-    the steps from there to s extend them (s = H: ``cells`` become the reference). Returns
-    how many steps' sums are in ``out`` (H unless ``rule`` rejected the plan first)."""
+    step s, from the reference's last checkpoint at or before s (its sums before that are
+    in ``ref_out``). With ``record`` the cells become the reference: their sums and
+    checkpoints from there on replace its. Returns how many steps' sums are in ``out`` (H
+    unless ``rule`` rejected the plan first)."""
     maps, union, count, _, _, _, _, _, bounds = ws
     H = cells.shape[0]
     valid = _span(0, nx - 1, 0)
-    c0 = min(known, s) // CHECKPOINT
+    c0 = s // CHECKPOINT
     _restore(saved, c0, maps, count, bounds)
     part = 0
     for u in range(c0 * CHECKPOINT):
@@ -380,7 +381,7 @@ def _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws, rule):
                                valid, nx, k)
         out[u] = total
         part += total
-        if u < s:
+        if record:
             ref_out[u] = total
             if (u + 1) % CHECKPOINT == 0:
                 _save(saved, (u + 1) // CHECKPOINT, maps, count, bounds)
@@ -565,7 +566,7 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     n_saved = H // CHECKPOINT + 1 if resume else 1
     saved = (np.empty((n_saved, n, ny), dtype=np.uint64), np.empty((n_saved, n), dtype=np.int64),
              np.empty((n_saved, n, 2), dtype=np.int64))
-    ref_out = np.empty(H, dtype=np.int64)  # the reference plan's sums, valid before step known
+    ref_out = np.empty(H, dtype=np.int64)  # the reference plan's sums
     # values (or the bounds of candidates stopped early) on the plan's reachable vertices
     # (cheap to key) and on its cells per step (different vertices can give the same cells)
     plans = _new_memo(iterations + 1)
@@ -574,17 +575,16 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     n_cur = n0.copy()
     kernels.copy_plan(cur, n_cur, seqs0, n0)
     need = H * step
-    # the cells of the plan the checkpoints are of (valid up to step known), and the current
-    # plan's while known (a memo hit leaves an accepted plan's cells uncomputed)
+    # the cells of the plan the checkpoints are of, and the current plan's while known (a
+    # memo hit leaves an accepted plan's cells uncomputed)
     ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
     full = _rule()
     if resume:
         maps, _, count, _, _, _, _, _, bounds_ = _start_one_word(rows0, ws)
         _save(saved, 0, maps, count, bounds_)
-        _resume(saved, 0, H, ref_cells, t0, tx, nx, k, ref_out, out, ws, full)
+        _resume(saved, 0, True, ref_cells, t0, tx, nx, k, ref_out, out, ws, full)
     else:
         _steps(rows0, ref_cells, t0, tx, nx, k, out, ws, full)
-    known = H
     cur_cells = ref_cells.copy()
     cur_known = True
     v_cur = -float(out.sum()) / H
@@ -631,9 +631,8 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
                     stop = rule if early else full
                     if resume:
                         s = _first_change(cells, ref_cells)
-                        done = _resume(saved, known, s, cells, t0, tx, nx, k, ref_out, out, ws,
-                                       stop)
-                        known = max(known, min(s, done))
+                        done = _resume(saved, s, False, cells, t0, tx, nx, k, ref_out, out,
+                                       ws, stop)
                     else:
                         done = _steps(rows0, cells, t0, tx, nx, k, out, ws, stop)
                     evaluations += 1
@@ -657,9 +656,8 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
                 if have_cells:
                     cur_cells[:] = cells
                 if evaluated and resume:  # the accepted plan becomes the reference
-                    _resume(saved, s, H, cells, t0, tx, nx, k, ref_out, out, ws, full)
+                    _resume(saved, s, True, cells, t0, tx, nx, k, ref_out, out, ws, full)
                     ref_cells[:] = cells
-                    known = H
             if v > v_best:
                 kernels.copy_plan(best, n_best, trial, n_trial)
                 v_best = v
