@@ -580,8 +580,8 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
     full = _rule()
     if resume:
-        maps, _, count, _, _, _, _, _, bounds_ = _start_one_word(rows0, ws)
-        _save(saved, 0, maps, count, bounds_)
+        maps, _, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
+        _save(saved, 0, maps, count, bounds)
         _resume(saved, 0, True, ref_cells, t0, tx, nx, k, ref_out, out, ws, full)
     else:
         _steps(rows0, ref_cells, t0, tx, nx, k, out, ws, full)
