@@ -889,7 +889,7 @@ def uniform():
 def accept(v, v_cur, k_b, temp):
     """Algorithm 5's acceptance test (maximising): always uphill, else with probability
     exp(-(v_cur - v) / (k_B T))."""
-    return v >= v_cur or np.random.random() <= math.exp(-(v_cur - v) / (k_b * temp))
+    return v >= v_cur or uniform() <= math.exp(-(v_cur - v) / (k_b * temp))
 
 
 @njit(cache=True)
