@@ -9,7 +9,7 @@ import math
 from collections import defaultdict
 from typing import Any
 
-from ssm.stats import Estimate, mean_ci
+from ssm.stats import Estimate, mean_ci, paired_ratio_ci
 from ssm.store import ResultRow
 
 
@@ -88,8 +88,9 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
                  b: Any) -> str:
     """Per cell of the other dimensions, level ``a`` of ``dim`` (a planner, or a value of a
     paired axis) minus level ``b`` on the cases both completed (they fly the same seed): the
-    mean difference with its Student-t 95 % interval, the same relative to the size of b's
-    mean over those cases, and in how many pairs ``a`` scored higher."""
+    mean difference with its Student-t 95 % interval, the ratio of a's mean to b's over those
+    cases as a per-cent change with Fieller's 95 % interval, and in how many pairs ``a``
+    scored higher."""
     dims = [x["name"] for x in exp["axes"] if x["name"] != dim]
     if dim != "planner":
         dims.append("planner")
@@ -110,15 +111,29 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
         est = mean_ci(diffs)
         ci = f"[{_fmt(est.low)}, {_fmt(est.high)}]" if est.n > 1 else "–"
         higher = f"{sum(d > 0 for d in diffs)} of {len(diffs)}"
-        base = abs(sum(by_case[b][c] for c in cases) / len(cases))  # keeps the sign of a − b
-        rel = "–"
-        if base != 0:
-            rel = f"{100 * est.mean / base:+.1f} %"
-            if est.n > 1:
-                rel += f" [{100 * est.low / base:+.1f}, {100 * est.high / base:+.1f}] %"
+        rel = _relative([by_case[a][c] for c in cases], [by_case[b][c] for c in cases])
         lines.append("| " + " | ".join([*map(str, key), str(est.n), _fmt(est.mean), ci,
                                          higher, rel]) + " |")
     return "\n".join(lines)
+
+
+def _relative(a: list[float], b: list[float]) -> str:
+    """(mean a − mean b) / |mean b| in per cent, with Fieller's interval of the paired ratio
+    (dividing the difference's interval by mean b would ignore the noise in mean b)."""
+    ratio = paired_ratio_ci(a, b)
+    if not math.isfinite(ratio.mean):
+        return "–"
+    sign = math.copysign(1.0, sum(b))  # per cent of |mean b| keeps the sign of a − b
+
+    def pct(r: float) -> float:
+        return 100 * sign * (r - 1)
+
+    text = f"{pct(ratio.mean):+.1f} %"
+    if ratio.n > 1:
+        low, high = sorted((pct(ratio.low), pct(ratio.high)))
+        text += (f" [{low:+.1f}, {high:+.1f}] %" if math.isfinite(ratio.low)
+                 else " [unbounded]")
+    return text
 
 
 def dimension_labels(exp: dict[str, Any], dim: str) -> list[Any]:

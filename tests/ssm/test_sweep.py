@@ -12,7 +12,7 @@ from scipy import stats
 
 from ssm.cli import main
 from ssm.experiment import load_experiment
-from ssm.stats import mean_ci
+from ssm.stats import mean_ci, paired_ratio_ci
 from ssm.store import ResultsStore
 from ssm.sweep import run_sweep
 from ssm.validation import ConfigError
@@ -125,6 +125,49 @@ def test_mean_ci_against_scipy():
     assert mean_ci([]).n == 0
 
 
+def fieller_by_t_tests(a, b):
+    """The 95 % ratio interval found independently: the two theta at which scipy's paired
+    t-test of a - theta b has p = 0.05, by root finding either side of the ratio."""
+    from scipy.optimize import brentq
+
+    def p_minus(theta):
+        return stats.ttest_1samp(a - theta * b, 0.0).pvalue - 0.05
+
+    r = a.mean() / b.mean()
+    return brentq(p_minus, r - 1e3, r, xtol=1e-12), brentq(p_minus, r, r + 1e3, xtol=1e-12)
+
+
+def test_paired_ratio_ci_is_the_set_a_paired_t_test_does_not_reject():
+    rng = np.random.default_rng(3)
+    for n, rho in ((3, 0.0), (8, 0.6), (30, 0.9), (30, -0.5)):
+        b = rng.normal(10.0, 2.0, n)
+        a = 0.6 * b * rho + rng.normal(4.0, 1.5, n)
+        est = paired_ratio_ci(a, b)
+        assert est.n == n and est.mean == pytest.approx(a.mean() / b.mean(), rel=1e-12)
+        if stats.ttest_1samp(b, 0.0).pvalue >= 0.05:  # far theta never rejected: unbounded
+            assert n == 3 and np.isnan(est.low) and np.isnan(est.high)
+        else:
+            assert (est.low, est.high) == pytest.approx(fieller_by_t_tests(a, b), rel=1e-7)
+    # large n, small noise: close to the delta method's interval
+    b = rng.normal(50.0, 1.0, 400)
+    a = 0.8 * b + rng.normal(0.0, 0.5, 400)
+    r = a.mean() / b.mean()
+    half = 1.96 * np.std(a - r * b, ddof=1) / np.sqrt(400) / b.mean()
+    est = paired_ratio_ci(a, b)
+    assert (est.low, est.high) == pytest.approx((r - half, r + half), rel=1e-3)
+
+
+def test_paired_ratio_ci_a_denominator_indistinguishable_from_zero_has_no_bounds():
+    rng = np.random.default_rng(5)
+    b = rng.normal(0.0, 3.0, 10)
+    est = paired_ratio_ci(rng.normal(2.0, 1.0, 10), b - b.mean() + 0.1)
+    assert np.isfinite(est.mean) and np.isnan(est.low) and np.isnan(est.high)
+    assert np.isnan(paired_ratio_ci([1.0], [2.0]).low)
+    assert np.isnan(paired_ratio_ci([], []).mean)
+    with pytest.raises(ValueError, match="paired samples differ in length: 2 and 1"):
+        paired_ratio_ci([1.0, 2.0], [1.0])
+
+
 def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     exp = load_experiment(write_experiment(tmp_path, cases=3))
     run_sweep(exp, tmp_path / "r", workers=1, progress=False)
@@ -182,9 +225,9 @@ def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
     lo, hi = (float(v) for v in cells[3].strip("[]").split(","))
     assert (lo, hi) == pytest.approx((low, high), rel=1e-3)
     assert cells[4] == f"{int((d > 0).sum())} of 4"
-    base = non[:4].mean()
-    assert cells[5] == (f"{100 * d.mean() / base:+.1f} % "
-                        f"[{100 * low / base:+.1f}, {100 * high / base:+.1f}] %")
+    r_low, r_high = fieller_by_t_tests(coop[:4], non[:4])
+    assert cells[5] == (f"{100 * (coop[:4].mean() / non[:4].mean() - 1):+.1f} % "
+                        f"[{100 * (r_low - 1):+.1f}, {100 * (r_high - 1):+.1f}] %")
     assert "| 5 |" not in section  # no pairs in that cell: no line
     greedy = text.split("cooperative − greedy, paired")[1].split("##")[0]
     assert "| 3 |" not in greedy  # greedy flew no case
@@ -251,8 +294,11 @@ def test_report_pairs_each_level_of_a_paired_axis_with_its_first():
     d = ten - one
     low, high = stats.t.interval(0.95, 7, loc=d.mean(), scale=stats.sem(d))
     assert cells[2] == "8" and float(cells[3]) == pytest.approx(d.mean(), rel=1e-3)
+    lo, hi = (float(v) for v in cells[4].strip("[]").split(","))
+    assert (lo, hi) == pytest.approx((low, high), rel=1e-3)
+    r_low, r_high = fieller_by_t_tests(ten, one)
     assert cells[6] == (f"{100 * d.mean() / one.mean():+.1f} % "
-                        f"[{100 * low / one.mean():+.1f}, {100 * high / one.mean():+.1f}] %")
+                        f"[{100 * (r_low - 1):+.1f}, {100 * (r_high - 1):+.1f}] %")
     assert "| 3 |" not in section  # no case flew with 3 agents
     assert "paired on the same cases" not in render_report({**exp, "paired_axes": []}, rows)
 
