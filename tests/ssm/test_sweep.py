@@ -168,6 +168,29 @@ def test_paired_ratio_ci_a_denominator_indistinguishable_from_zero_has_no_bounds
         paired_ratio_ci([1.0, 2.0], [1.0])
 
 
+def test_report_says_unbounded_when_the_other_mean_may_be_zero_and_keeps_the_sign():
+    from ssm.report import render_report
+    from ssm.store import ResultRow
+
+    exp = {"title": "t", "name": "n", "source": "s", "seed": 1, "cases": 6,
+           "planners": ["a", "b"], "metrics": ["average_reward"], "figures": [], "tables": [],
+           "axes": [{"name": "targets.count", "labels": [3]}]}
+
+    def line(a, b):
+        rows = [ResultRow(f"{p}{i}", {"targets.count": 3}, p, i, "completed", None,
+                          {"average_reward": float(v)}, {})
+                for p, vals in (("a", a), ("b", b)) for i, v in enumerate(vals)]
+        text = render_report(exp, rows).split("a − b, paired")[1]
+        return next(ln for ln in text.splitlines() if ln.startswith("| 3 |")).split("|")[-2]
+
+    assert line([1, 2, 3, 2, 1, 2], [-1, 1, 0.5, -0.5, 1, -0.8]).strip().endswith("[unbounded]")
+    # b's mean negative: a − b > 0 reads as a positive change of |mean b|
+    a, b = np.array([-1.0, -1.1, -0.9, -1.2]), np.array([-2.0, -2.1, -1.8, -2.3])
+    r_low, r_high = fieller_by_t_tests(a, b)
+    assert line(a, b).strip() == (f"{100 * (1 - a.mean() / b.mean()):+.1f} % "
+                                  f"[{100 * (1 - r_high):+.1f}, {100 * (1 - r_low):+.1f}] %")
+
+
 def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     exp = load_experiment(write_experiment(tmp_path, cases=3))
     run_sweep(exp, tmp_path / "r", workers=1, progress=False)
