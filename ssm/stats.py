@@ -44,9 +44,9 @@ def paired_ratio_ci(a: Iterable[float], b: Iterable[float], confidence: float = 
     The interval is every theta for which the paired Student-t test of a_i - theta b_i
     does not reject mean zero: (a_bar - theta b_bar)^2 <= t^2 (s_aa - 2 theta s_ab +
     theta^2 s_bb) / n, a quadratic in theta. Unlike the difference's interval divided by
-    b_bar, it accounts for the noise in b_bar, so a ratio of positive quantities cannot get
-    a bound below what the data allow. When b_bar itself is not significantly non-zero the
-    set is unbounded; then low and high are nan. ``std`` is nan: a ratio has no t-interval.
+    b_bar, it accounts for the noise in b_bar (exact for normal errors; it does not know a
+    and b are non-negative). When b_bar itself is not significantly non-zero the set is
+    unbounded; then low and high are nan. ``std`` is nan: a ratio has no t-interval.
     """
     x, y = np.asarray(list(a), dtype=float), np.asarray(list(b), dtype=float)
     if x.shape != y.shape:
