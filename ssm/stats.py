@@ -52,14 +52,14 @@ def paired_ratio_ci(a: Iterable[float], b: Iterable[float], confidence: float = 
     if x.shape != y.shape:
         raise ValueError(f"paired samples differ in length: {len(x)} and {len(y)}")
     n = len(x)
-    if n == 0 or y.mean() == 0:
+    xm, ym = (float(x.mean()), float(y.mean())) if n else (math.nan, math.nan)
+    if n == 0 or ym == 0:
         return Estimate(n, math.nan, math.nan, math.nan, math.nan)
-    ratio = float(x.mean() / y.mean())
+    ratio = xm / ym
     if n == 1:
         return Estimate(1, ratio, math.nan, math.nan, math.nan)
     cov = np.cov(x, y, ddof=1)
     q = float(stats.t.ppf((1 + confidence) / 2, n - 1)) ** 2 / n
-    xm, ym = float(x.mean()), float(y.mean())
     qa = ym * ym - q * cov[1, 1]
     qb = xm * ym - q * cov[0, 1]  # half the linear coefficient
     qc = xm * xm - q * cov[0, 0]
