@@ -52,8 +52,10 @@ def paired_ratio_ci(a: Iterable[float], b: Iterable[float], confidence: float = 
     if x.shape != y.shape:
         raise ValueError(f"paired samples differ in length: {len(x)} and {len(y)}")
     n = len(x)
-    xm, ym = (float(x.mean()), float(y.mean())) if n else (math.nan, math.nan)
-    if n == 0 or ym == 0:
+    if n == 0:
+        return Estimate(0, math.nan, math.nan, math.nan, math.nan)
+    xm, ym = float(x.mean()), float(y.mean())
+    if ym == 0:
         return Estimate(n, math.nan, math.nan, math.nan, math.nan)
     ratio = xm / ym
     if n == 1:
@@ -64,7 +66,9 @@ def paired_ratio_ci(a: Iterable[float], b: Iterable[float], confidence: float = 
     qb = xm * ym - q * cov[0, 1]  # half the linear coefficient
     qc = xm * xm - q * cov[0, 0]
     disc = qb * qb - qa * qc
-    if qa <= 0 or disc < 0:  # b_bar not clearly away from zero: no bounded interval
+    # qa <= 0: b_bar not clearly away from zero, no bounded interval; when qa > 0 the
+    # quadratic is <= 0 at theta = ratio, so disc < 0 only from rounding
+    if qa <= 0 or disc < 0:
         return Estimate(n, ratio, math.nan, math.nan, math.nan)
     root = math.sqrt(disc)
     return Estimate(n, ratio, (qb - root) / qa, (qb + root) / qa, math.nan)
