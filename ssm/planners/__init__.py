@@ -71,6 +71,20 @@ def _check_team_temperatures(params: dict) -> None:
         _check_temperatures(params)
 
 
+def _check_cooperative(params: dict) -> None:
+    _check_team_temperatures(params)
+    if params["restarts"] is not None and params["iterations"] is not None:
+        _check_restarts(params["restarts"], params["iterations"])
+
+
+def _check_restarts(restarts: int, iterations: int) -> None:
+    if restarts > iterations:
+        raise ConfigError(
+            f"planner.restarts = {restarts} is more than the joint search's {iterations} "
+            "iterations it shares; allowed: 1 to planner.iterations"
+        )
+
+
 def _check_hybrid(params: dict) -> None:
     _check_temperatures(params)
     levels, samples = params["branch_levels"], params["branch_samples"]
@@ -127,6 +141,10 @@ _TEAM_DEFAULTS = {
 }
 
 
+# the joint search's annealing runs, sharing its iterations (docs/decisions.md D55)
+_RESTARTS = {"random": 1, "evasive": 3}
+
+
 def _team_schedules(scenario):
     """The planner's annealing schedule and the one of the independent start."""
     from ssm.planners.policies import Schedule
@@ -144,15 +162,17 @@ def _team_schedules(scenario):
 def _cooperative(scenario, grid, rng):
     p = _params(scenario)
     schedule, independent = _team_schedules(scenario)
+    restarts = p["restarts"] or _RESTARTS[scenario.targets.kind]
+    _check_restarts(restarts, schedule.iterations)  # against the default iterations too
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import JointDynamicPlanner
 
         return JointDynamicPlanner(schedule, rng, p["warm_start"], independent,
-                                   p["independent_start"])
+                                   p["independent_start"], restarts)
     from ssm.planners.cooperative import CooperativePlanner
 
     return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],
-                              p["independent_start"], p["warm_start"], independent)
+                              p["independent_start"], p["warm_start"], independent, restarts)
 
 
 def _noncooperative(scenario, grid, rng):
@@ -265,8 +285,11 @@ PLANNERS: dict[str, PlannerSpec] = {
                                          "of each agent's own plan for that start (default "
                                          "100 for random targets, 1000 for evasive)"),
          "warm_start": Field(boolean, True, "also start from what is left of the agent's "
-                             "previous joint plan, like the single-UAV planners")},
-        _check_team_temperatures,
+                             "previous joint plan, like the single-UAV planners"),
+         "restarts": Field(integer(1, 1000), None, "annealing runs sharing the joint search's "
+                           "iterations, the best one winning (default 1 for random targets, "
+                           "3 for evasive)")},
+        _check_cooperative,
         targets=("random", "evasive"),
     ),
     "noncooperative": PlannerSpec(

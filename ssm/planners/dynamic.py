@@ -121,18 +121,30 @@ class DynamicObjective:
         packed, n = pack(seqs)
         return float(evasive_kernels.dynamic_value(packed, n, *self._args()))
 
-    def anneal(self, seqs0: Sequence[np.ndarray], schedule: Schedule
+    def anneal(self, seqs0: Sequence[np.ndarray], schedule: Schedule, restarts: int = 1
                ) -> tuple[list[np.ndarray], float]:
         """Algorithm 5 from ``seqs0`` (one sequence per pursuer), compiled; the draws come
-        from numba's generator (:func:`ssm.planners.kernels.seed`). Returns the best plan seen
-        and its value."""
+        from numba's generator (:func:`ssm.planners.kernels.seed`). With ``restarts`` > 1 the
+        iterations are shared among that many runs, one after another from ``seqs0`` with
+        the whole temperature schedule each, and the best of them wins (the first on a tie;
+        docs/decisions.md D55). Returns the best plan seen and its value."""
+        if restarts < 1:
+            raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
         packed, n = pack([s[:CAPACITY] for s in seqs0], CAPACITY)
-        # stopping a rejected candidate early pays in a joint search, where evaluations are
-        # most of the run; a lone pursuer's run is mostly memo look-ups, which it slows
-        # (docs/performance.md)
-        best, n_best, value, self.evaluations = evasive_kernels.anneal_dynamic(
-            packed, n, CAPACITY, schedule.iterations, schedule.t_start, schedule.t_end,
-            *self._args(), True, len(n) > 1)
+        iterations = max(schedule.iterations // restarts, 1)
+        self.evaluations = 0
+        top = None
+        for _ in range(restarts):
+            # stopping a rejected candidate early pays in a joint search, where evaluations
+            # are most of the run; a lone pursuer's run is mostly memo look-ups, which it
+            # slows (docs/performance.md)
+            best, n_best, value, evaluations = evasive_kernels.anneal_dynamic(
+                packed, n, CAPACITY, iterations, schedule.t_start, schedule.t_end,
+                *self._args(), True, len(n) > 1)
+            self.evaluations += evaluations
+            if top is None or value > top[2]:
+                top = best, n_best, value
+        best, n_best, value = top
         return [best[a, : n_best[a]].copy() for a in range(len(n_best))], float(value)
 
 
@@ -143,17 +155,22 @@ class JointDynamicPlanner(JointMemory):
     the segment swap of section 6.2.4. Seeded by its state, like the random-target joint
     planner, and started from the best of the pursuers' nearest tours, their own
     single-pursuer plans (never worse than planning alone, Theorem 6.2) and what is left of
-    its previous joint plan (:mod:`ssm.planners.joint_memory`)."""
+    its previous joint plan (:mod:`ssm.planners.joint_memory`). The joint search shares its
+    iterations among ``restarts`` annealing runs from that start and keeps the best (D55)."""
 
     name = "cooperative"
 
     def __init__(self, schedule: Schedule, rng: np.random.Generator, warm_start: bool = True,
-                 independent: Schedule | None = None, independent_start: bool = True) -> None:
+                 independent: Schedule | None = None, independent_start: bool = True,
+                 restarts: int = 1) -> None:
+        if restarts < 1:
+            raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
         self.schedule = schedule
         self.independent = schedule if independent is None else independent
         self.salt = int(rng.integers(2**31 - 1))
         self.warm_start = warm_start
         self.independent_start = independent_start
+        self.restarts = restarts
 
     def plan(self, state: PlanningState) -> Plan:
         maps = getattr(state, "maps", None)
@@ -176,7 +193,7 @@ class JointDynamicPlanner(JointMemory):
         tours = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in agents]
         starts = [tours, *self.warm_starts(state, model)] + ([alone] if alone else [])
         start = max(starts, key=objective)
-        seqs, value = objective.anneal(start, self.schedule)
+        seqs, value = objective.anneal(start, self.schedule, self.restarts)
         paths, cells, flown = [], [], []
         for a, seq in enumerate(seqs):
             solo = model.for_agent(a)

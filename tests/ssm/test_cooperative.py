@@ -550,31 +550,79 @@ def kernels_pack(seqs, cap=None):
     return pack([np.asarray(s, dtype=np.int64) for s in seqs], cap)
 
 
-@pytest.mark.parametrize(("kind", "planner", "joint", "alone", "t_start"), [
-    ("random", "cooperative", 600, 100, 0.05),
-    ("random", "noncooperative", 300, 300, 0.05),
-    ("evasive", "cooperative", 30000, 1000, 0.3),
-    ("evasive", "noncooperative", 10000, 10000, 5.0),
+@pytest.mark.parametrize(("kind", "planner", "joint", "alone", "t_start", "restarts"), [
+    ("random", "cooperative", 600, 100, 0.05, 1),
+    ("random", "noncooperative", 300, 300, 0.05, None),
+    ("evasive", "cooperative", 30000, 1000, 0.3, 3),
+    ("evasive", "noncooperative", 10000, 10000, 5.0, None),
 ])
 def test_team_defaults_follow_the_planner_and_the_kind_of_target(kind, planner, joint, alone,
-                                                                 t_start):
+                                                                 t_start, restarts):
     from ssm.planners import make_planner
 
     case = ROOT / "examples" / f"chapter6_{kind}_case_study.toml"
     doc = apply_overrides(load_toml(case), {"planner.name": planner})
+    doc["planner"].pop("restarts", None)  # the default, whatever the case file names
     made = make_planner(scenario_from_dict(doc), None, np.random.default_rng(0))
     if planner == "cooperative":
         assert (made.schedule.iterations, made.independent.iterations) == (joint, alone)
         assert made.schedule.t_start == made.independent.t_start == t_start
-        assert made.warm_start is True
+        assert made.warm_start is True and made.restarts == restarts
     else:
         single = made.make_single()
         assert single.schedule.iterations == joint and single.schedule.t_start == t_start
     named = apply_overrides(load_toml(case), {"planner.name": "cooperative",
                                               "planner.independent_iterations": 7,
-                                              "planner.warm_start": False})
+                                              "planner.warm_start": False,
+                                              "planner.restarts": 2})
     made = make_planner(scenario_from_dict(named), None, np.random.default_rng(0))
     assert made.independent.iterations == 7 and made.warm_start is False
+    assert made.restarts == 2
+
+
+@pytest.mark.parametrize(("over", "message"), [
+    ({"planner.restarts": 0}, r"planner.restarts = 0 is out of range; allowed: an integer in \[1, 1000\]"),
+    ({"planner.restarts": 1.5}, r"planner.restarts = 1.5 .*allowed: an integer"),
+    ({"planner.restarts": 50, "planner.iterations": 20},
+     r"planner.restarts = 50 is more than the joint search's 20 iterations it shares; "
+     r"allowed: 1 to planner.iterations"),
+])
+def test_bad_restarts_are_refused_with_what_is_allowed(over, message):
+    from ssm.validation import ConfigError
+
+    doc = apply_overrides(load_toml(ROOT / "examples" / "chapter6_random_case_study.toml"), over)
+    with pytest.raises(ConfigError, match=message) as exc:
+        scenario_from_dict(doc)
+    assert "\n" not in str(exc.value)
+
+
+def test_random_target_restarts_keep_the_best_of_runs_that_share_the_iterations():
+    """The joint reactive search with ``restarts = 3`` ends on the best of three runs of a
+    third of the iterations, drawn one after another (D55)."""
+    from ssm.planners.joint_memory import state_seed
+    from ssm.planners.model import pack
+    from ssm.planners.policies import CAPACITY, FSOA
+
+    state = team_state(seed=4, agents=3, steps=60)
+    planner = CooperativePlanner(Schedule(90, 0.05, 0.0005), 0.2, np.random.default_rng(1),
+                                 samples=8, independent_start=False, restarts=3)
+    plan = planner.plan(state)
+    # the same run by hand: the planner's seed, start and rollouts, then three runs of 30
+    model = PlanModel.from_state(state, 0.2, agents=(0, 1, 2))
+    rng = np.random.default_rng(state_seed(state, planner.salt))
+    kernels.seed(int(rng.integers(2**31 - 1)))
+    mode = REACTIVE if model.n_known else FSOA
+    uniforms = (model.rollout_uniforms(rng, 8) if mode == REACTIVE else model.no_uniforms())
+    start = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(3)]
+    seqs0, n0 = pack(start, CAPACITY)
+    values = [kernels.anneal_joint(
+        mode, seqs0, n0, CAPACITY, 30, 0.05, 0.0005, 1.0, model.cand_x, model.cand_y,
+        model.cand_kind, model.xs, model.ys, 0, model.H, model.step, model.h, model.nx,
+        model.ny, model.k, model.pu, model.covered0, model.bstar, model.cumb, model.ti,
+        model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)[2]
+        for _ in range(3)]
+    assert len(set(values)) > 1 and plan.value == max(values)
+    assert mode == REACTIVE  # known targets: the rollouts' draws are shared by the runs
 
 
 def test_a_non_positive_independent_effort_is_refused_with_the_allowed_range():

@@ -374,3 +374,28 @@ def test_a_candidate_is_rejected_early_only_on_a_bound_its_value_meets():
             assert ek._accept(v, rule) == kernels.accept(v, rule[ek._V_CUR], 1.0,
                                                          rule[ek._TEMP])
     assert 5 < stopped < 40
+
+
+def test_restarts_keep_the_best_of_runs_that_share_the_iterations():
+    """``restarts = 3`` is three annealing runs of a third of the iterations each, one after
+    another on the generator, from the same start; the best of them is the plan (D55)."""
+    from ssm.planners import evasive_kernels, kernels
+    from ssm.planners.model import pack
+    from ssm.planners.policies import CAPACITY
+
+    _, model, objective = _annealing_state(3, 5, 60)
+    start = [model.for_agent(a).nearest_tour()[:CAPACITY] for a in range(3)]
+    packed, n = pack(start, CAPACITY)
+    kernels.seed(17)
+    runs = [evasive_kernels.anneal_dynamic(packed, n, CAPACITY, 1000, 0.3, 0.003,
+                                           *objective._args()) for _ in range(3)]
+    values = [r[2] for r in runs]
+    assert len(set(values)) > 1  # the runs end apart, so the choice among them matters
+    best, n_best, value, _ = runs[int(np.argmax(values))]
+    kernels.seed(17)
+    seqs, got = objective.anneal(start, Schedule(3000, 0.3, 0.003), restarts=3)
+    assert got == value == max(values)
+    assert [list(s) for s in seqs] == [list(best[a, : n_best[a]]) for a in range(3)]
+    assert objective.evaluations == sum(r[3] for r in runs)
+    with pytest.raises(ValueError, match="restarts = 0; allowed: an integer >= 1"):
+        objective.anneal(start, Schedule(3000, 0.3, 0.003), restarts=0)
