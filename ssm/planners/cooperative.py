@@ -31,6 +31,8 @@ from ssm.planners.policies import (
     REACTIVE,
     Schedule,
     anneal_root,
+    best_of_runs,
+    checked_restarts,
 )
 from ssm.vehicle import WaypointPath
 
@@ -46,8 +48,6 @@ class CooperativePlanner(JointMemory):
                  samples: int = 16, independent_start: bool = True,
                  warm_start: bool = True, independent: Schedule | None = None,
                  restarts: int = 1) -> None:
-        if restarts < 1:
-            raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
         self.schedule = schedule
         self.independent = schedule if independent is None else independent
         self.loss_threshold = loss_threshold
@@ -55,7 +55,7 @@ class CooperativePlanner(JointMemory):
         self.samples = samples
         self.independent_start = independent_start
         self.warm_start = warm_start
-        self.restarts = restarts
+        self.restarts = checked_restarts(restarts)
 
     def plan(self, state: PlanningState) -> Plan:
         agents = tuple(range(state.n_agents))
@@ -75,18 +75,13 @@ class CooperativePlanner(JointMemory):
             starts.append(alone)
         start = max(starts, key=lambda seqs: model.joint_value(seqs, mode, uniforms))
         seqs0, n0 = pack(start, CAPACITY)
-        iterations = max(self.schedule.iterations // self.restarts, 1)
-        top = None
-        for _ in range(self.restarts):  # the best of them wins, the first on a tie (D55)
-            best, n, value = kernels.anneal_joint(
-                mode, seqs0, n0, CAPACITY, iterations, self.schedule.t_start,
-                self.schedule.t_end, 1.0, model.cand_x, model.cand_y, model.cand_kind,
-                model.xs, model.ys, 0, model.H, model.step, model.h, model.nx, model.ny,
-                model.k, model.pu, model.covered0, model.bstar, model.cumb, model.ti, model.tj,
-                model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)
-            if top is None or value > top[2]:
-                top = best, n, value
-        best, n, value = top
+        best, n, value = best_of_runs(self.restarts, self.schedule.iterations, lambda its: (
+            kernels.anneal_joint(
+                mode, seqs0, n0, CAPACITY, its, self.schedule.t_start, self.schedule.t_end,
+                1.0, model.cand_x, model.cand_y, model.cand_kind, model.xs, model.ys, 0,
+                model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu,
+                model.covered0, model.bstar, model.cumb, model.ti, model.tj, model.anchor0,
+                model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)))
         seqs = [best[a, : n[a]].copy() for a in agents]
         self.remember(state, model, seqs)
         plan = joint_plan(model, seqs, float(value), state.speed, self.name)

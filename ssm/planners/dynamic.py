@@ -32,7 +32,7 @@ from ssm.planners import evasive_kernels, kernels
 from ssm.planners.base import Plan, PlanningState
 from ssm.planners.joint_memory import JointMemory, state_seed
 from ssm.planners.model import PlanModel, pack
-from ssm.planners.policies import CAPACITY, Schedule, _remaining
+from ssm.planners.policies import CAPACITY, Schedule, _remaining, best_of_runs, checked_restarts
 from ssm.vehicle import WaypointPath
 
 
@@ -128,23 +128,20 @@ class DynamicObjective:
         iterations are shared among that many runs, one after another from ``seqs0`` with
         the whole temperature schedule each, and the best of them wins (the first on a tie;
         docs/decisions.md D55). Returns the best plan seen and its value."""
-        if restarts < 1:
-            raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
         packed, n = pack([s[:CAPACITY] for s in seqs0], CAPACITY)
-        iterations = max(schedule.iterations // restarts, 1)
         self.evaluations = 0
-        top = None
-        for _ in range(restarts):
+
+        def run(iterations: int) -> tuple:
             # stopping a rejected candidate early pays in a joint search, where evaluations
             # are most of the run; a lone pursuer's run is mostly memo look-ups, which it
             # slows (docs/performance.md)
-            best, n_best, value, evaluations = evasive_kernels.anneal_dynamic(
+            result = evasive_kernels.anneal_dynamic(
                 packed, n, CAPACITY, iterations, schedule.t_start, schedule.t_end,
                 *self._args(), True, len(n) > 1)
-            self.evaluations += evaluations
-            if top is None or value > top[2]:
-                top = best, n_best, value
-        best, n_best, value = top
+            self.evaluations += result[3]
+            return result
+
+        best, n_best, value, _ = best_of_runs(restarts, schedule.iterations, run)
         return [best[a, : n_best[a]].copy() for a in range(len(n_best))], float(value)
 
 
@@ -163,14 +160,12 @@ class JointDynamicPlanner(JointMemory):
     def __init__(self, schedule: Schedule, rng: np.random.Generator, warm_start: bool = True,
                  independent: Schedule | None = None, independent_start: bool = True,
                  restarts: int = 1) -> None:
-        if restarts < 1:
-            raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
         self.schedule = schedule
         self.independent = schedule if independent is None else independent
         self.salt = int(rng.integers(2**31 - 1))
         self.warm_start = warm_start
         self.independent_start = independent_start
-        self.restarts = restarts
+        self.restarts = checked_restarts(restarts)
 
     def plan(self, state: PlanningState) -> Plan:
         maps = getattr(state, "maps", None)

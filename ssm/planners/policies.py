@@ -35,6 +35,26 @@ class Schedule:
     t_end: float
 
 
+def checked_restarts(restarts: int) -> int:
+    """``restarts`` if it is a number of annealing runs (>= 1); ValueError otherwise."""
+    if restarts < 1:
+        raise ValueError(f"restarts = {restarts}; allowed: an integer >= 1")
+    return restarts
+
+
+def best_of_runs(restarts: int, iterations: int, run: Callable[[int], tuple]) -> tuple:
+    """D55: ``restarts`` annealing runs sharing ``iterations``, one after another on the
+    generator; ``run(n)`` makes one run of ``n`` iterations and returns a tuple whose third
+    entry is its value. The best run's tuple, the first on a tie."""
+    each = max(iterations // checked_restarts(restarts), 1)
+    top = None
+    for _ in range(restarts):
+        result = run(each)
+        if top is None or result[2] > top[2]:
+            top = result
+    return top
+
+
 class AnnealingPlanner:
     """Shared machinery: model, first trajectory, the annealing run and the plan."""
 
