@@ -75,13 +75,13 @@ class CooperativePlanner(JointMemory):
             starts.append(alone)
         start = max(starts, key=lambda seqs: model.joint_value(seqs, mode, uniforms))
         seqs0, n0 = pack(start, CAPACITY)
-        best, n, value = best_of_runs(self.restarts, self.schedule.iterations, lambda its: (
+        best, n, value = best_of_runs(self.restarts, self.schedule.iterations, lambda its:
             kernels.anneal_joint(
                 mode, seqs0, n0, CAPACITY, its, self.schedule.t_start, self.schedule.t_end,
                 1.0, model.cand_x, model.cand_y, model.cand_kind, model.xs, model.ys, 0,
                 model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu,
                 model.covered0, model.bstar, model.cumb, model.ti, model.tj, model.anchor0,
-                model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)))
+                model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms))
         seqs = [best[a, : n[a]].copy() for a in agents]
         self.remember(state, model, seqs)
         plan = joint_plan(model, seqs, float(value), state.speed, self.name)
