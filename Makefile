@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	@echo "The thesis's chapter 4 case study with the heuristic reactive planner (the first run"
-	@echo "compiles the planning kernels, about 20 s; they are cached afterwards)."
+	@echo "compiles the planning kernels, 20-35 s; they are cached afterwards)."
 	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --out runs/demo
 
 test: $(STAMP)

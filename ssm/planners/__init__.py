@@ -355,5 +355,5 @@ def make_planner(scenario, grid: Grid, rng: np.random.Generator) -> Planner:
     if scenario.planner.name in COMPILED:
         from ssm.planners.policies import warm_up_kernels
 
-        warm_up_kernels()  # not inside the first plan's planning time
+        warm_up_kernels(scenario.targets.kind)  # not inside the first plan's planning time
     return PLANNERS[scenario.planner.name].factory(scenario, grid, rng)

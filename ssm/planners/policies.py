@@ -365,16 +365,25 @@ def anneal_joint_python(objective: Callable[[list[np.ndarray]], float],
     return best, v_best
 
 
-_WARM = False
+_WARM: set[str] = set()  # the target kinds whose kernels this process has ready
 
 
-def warm_up_kernels() -> None:
-    """Compile the planning kernels, or load them from numba's cache, once per process and
-    before any plan is timed: the first plan's planning time is then the planner's, not the
-    compiler's (the first run of a fresh installation compiles for about 20 s)."""
-    global _WARM
-    if _WARM:
+def warm_up_kernels(kind: str = "random") -> None:
+    """Compile the planning kernels of the planners for targets of ``kind`` (random:
+    chapter 4 and 6.2; evasive: chapter 5 and 6.3), or load them from numba's cache, once per
+    process and before any plan is timed: the first plan's planning time is then the
+    planner's, not the compiler's (a fresh installation compiles for 20-35 s; even loading
+    the evasive kernel from the cache took 0.1 s of a first plan)."""
+    if kind in _WARM:
         return
+    if kind == "evasive":
+        _warm_up_evasive()
+    else:
+        _warm_up_random()
+    _WARM.add(kind)
+
+
+def _warm_up_random() -> None:
     from ssm.grid import Grid
     from ssm.planners.base import KnownTarget
     from ssm.planners.cooperative import CooperativePlanner
@@ -392,4 +401,20 @@ def warm_up_kernels() -> None:
     ReactivePlanner(tiny, 0.05, rng, 2).plan(solo)
     HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny, start_iterations=2).plan(solo)
     CooperativePlanner(tiny, 0.05, rng, 2).plan(state)
-    _WARM = True
+
+
+def _warm_up_evasive() -> None:
+    # one joint plan compiles the one annealing kernel that every evasive planner shares
+    from ssm.grid import Grid
+    from ssm.occupancy import OccupancyMaps, OccupancyModel
+    from ssm.planners.dynamic import EvasivePlanningState, JointDynamicPlanner
+
+    grid = Grid(5, 5, 4.0, 2)
+    maps = OccupancyMaps.at_cells(OccupancyModel(grid, 2), [12, 3])
+    state = EvasivePlanningState(
+        time=0.0, grid=grid, dt=0.2, horizon=1.0, speed=20.0,
+        positions=np.array([[2.0, 2.0], [18.0, 18.0]]), headings=np.zeros(2),
+        p_unknown=maps.maps.any(axis=0).astype(float), known=(), degrade=np.ones(1),
+        trigger="initial", maps=maps, step=0)
+    tiny = Schedule(2, 0.3, 0.003)
+    JointDynamicPlanner(tiny, np.random.default_rng(0), independent=tiny).plan(state)
