@@ -132,9 +132,9 @@ def _hybrid(scenario, grid, rng):
 # The team planners plan for either kind of target; their annealing effort and temperature
 # scale follow the kind (reward units for random targets, cells of uncertainty for evasive):
 # (iterations, t_start, t_end, iterations of each agent's own plan for the cooperative
-# planner's independent start; None: the same as the joint search). docs/decisions.md D45-D47.
+# planner's independent start; None: the same as the joint search). docs/decisions.md D45-D47, D56.
 _TEAM_DEFAULTS = {
-    ("cooperative", "random"): (600, 0.05, 0.0005, 100),
+    ("cooperative", "random"): (900, 0.05, 0.0005, 150),
     ("cooperative", "evasive"): (30000, 0.3, 0.003, 1000),
     ("noncooperative", "random"): (300, 0.05, 0.0005, None),
     ("noncooperative", "evasive"): (10000, 5.0, 0.05, None),
@@ -274,7 +274,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         "reactive policies (random targets, 6.2.2-6.2.4), fixed paths (evasive, 6.3)",
         _cooperative,
         {"iterations": Field(integer(1, 10_000_000), None, "annealing iterations of the joint "
-                             "search (default 600 for random targets, 30000 for evasive)"),
+                             "search (default 900 for random targets, 30000 for evasive)"),
          "t_start": Field(_POS, None, "initial temperature (default 0.05 random, 0.3 evasive)"),
          "t_end": Field(_POS, None, "final temperature (default 0.0005 random, 0.003 evasive)"),
          "samples": Field(integer(1, 100_000), 16, "rollouts per value (eq. 4.16), random "
@@ -283,7 +283,7 @@ PLANNERS: dict[str, PlannerSpec] = {
                                     "single-UAV plan (never worse than planning alone)"),
          "independent_iterations": Field(integer(1, 10_000_000), None, "annealing iterations "
                                          "of each agent's own plan for that start (default "
-                                         "100 for random targets, 1000 for evasive)"),
+                                         "150 for random targets, 1000 for evasive)"),
          "warm_start": Field(boolean, True, "also start from what is left of the agent's "
                              "previous joint plan, like the single-UAV planners"),
          "restarts": Field(integer(1, 1000), None, "annealing runs sharing the joint search's "

@@ -551,7 +551,7 @@ def kernels_pack(seqs, cap=None):
 
 
 @pytest.mark.parametrize(("kind", "planner", "joint", "alone", "t_start", "restarts"), [
-    ("random", "cooperative", 600, 100, 0.05, 1),
+    ("random", "cooperative", 900, 150, 0.05, 1),
     ("random", "noncooperative", 300, 300, 0.05, None),
     ("evasive", "cooperative", 30000, 1000, 0.3, 3),
     ("evasive", "noncooperative", 10000, 10000, 5.0, None),
