@@ -15,9 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from ssm.planners import kernels
+from ssm.planners.jit import kernel
 
 _ONE = np.uint64(1)
 _ZERO = np.uint64(0)
@@ -43,7 +43,7 @@ def pack_rows(maps: np.ndarray, nx: int, ny: int) -> np.ndarray:
     return np.ascontiguousarray(words.astype(np.uint64))
 
 
-@njit(cache=True)
+@kernel
 def _popcount(x):
     x = x - ((x >> _ONE) & _M1)
     x = (x & _M2) + ((x >> _S2) & _M2)
@@ -51,7 +51,7 @@ def _popcount(x):
     return np.int64((x * _H01) >> _S56)
 
 
-@njit(cache=True)
+@kernel
 def _span(lo, hi, q):
     """The bits of columns lo..hi (inclusive) that fall in word q."""
     a = max(lo - 64 * q, 0)
@@ -63,7 +63,7 @@ def _span(lo, hi, q):
     return bits << np.uint64(a)
 
 
-@njit(cache=True)
+@kernel
 def _spread(m, tmp, valid, lo, hi):
     """One N1 dilation (eq. 3.10) in place of a map whose rows outside lo..hi are empty;
     returns its new size and row bounds."""
@@ -91,7 +91,7 @@ def _spread(m, tmp, valid, lo, hi):
     return count, jl, jh
 
 
-@njit(cache=True)
+@kernel
 def _row_empty(m, j):
     for q in range(m.shape[1]):  # noqa: SIM110 -- an explicit loop for numba
         if m[j, q] != _ZERO:
@@ -108,7 +108,7 @@ def uncertainty_steps(rows0, cells, t0, tx, nx, k, out):
     _steps(rows0, cells, t0, tx, nx, k, out, _workspace(rows0, cells.shape[1], k), _rule())
 
 
-@njit(cache=True)
+@kernel
 def _workspace(rows0, m, k):
     """Scratch arrays of :func:`_steps`, allocated once per annealing run."""
     n, ny, nw = rows0.shape
@@ -120,7 +120,7 @@ def _workspace(rows0, m, k):
             np.empty((n, 2), dtype=np.int64))
 
 
-@njit(cache=True)
+@kernel
 def _load_maps(rows0, maps, count, bounds):
     """Copy the maps ``rows0`` into ``maps`` with each one's size and the rows lo..hi outside
     which it is empty (lo > hi: an empty map)."""
@@ -148,7 +148,7 @@ def _load_maps(rows0, maps, count, bounds):
 _FLOOR, _V_CUR, _TEMP, _DRAWN, _U, _THR, _BOUND = range(7)
 
 
-@njit(cache=True)
+@kernel
 def _rule(floor=0, v_cur=-math.inf, temp=1.0):
     """A rejection rule against the current value ``v_cur`` at temperature ``temp``; every
     step's sum is at least ``floor``. The default never rejects (a full evaluation)."""
@@ -157,7 +157,7 @@ def _rule(floor=0, v_cur=-math.inf, temp=1.0):
     return rule
 
 
-@njit(cache=True)
+@kernel
 def _draw(rule):
     """Algorithm 5's uniform for a downhill candidate, and the value below which it rejects
     (approximately: the exact test is :func:`_accept`'s)."""
@@ -167,7 +167,7 @@ def _draw(rule):
     rule[_THR] = thr + 1e-9 * (1.0 + abs(thr))
 
 
-@njit(cache=True)
+@kernel
 def _accept(v, rule):
     """:func:`ssm.planners.kernels.accept` (k_B = 1) of value v, with the uniform drawn
     early if it was."""
@@ -178,7 +178,7 @@ def _accept(v, rule):
     return rule[_U] <= math.exp(-(rule[_V_CUR] - v) / rule[_TEMP])
 
 
-@njit(cache=True)
+@kernel
 def _rejected(part, u, H, rule):
     """Whether the candidate whose sums through step u add to ``part`` is surely rejected:
     its value is at most -(part + floor (H - 1 - u)) / H, since no map empties (a map
@@ -194,7 +194,7 @@ def _rejected(part, u, H, rule):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _new_memo(size):
     """:func:`ssm.planners.kernels.new_memo` whose entries are values or, for candidates
     stopped early, the bounds they were rejected on (``exact`` False)."""
@@ -202,7 +202,7 @@ def _new_memo(size):
     return index, second, values, np.zeros(values.shape[0], dtype=np.bool_)
 
 
-@njit(cache=True)
+@kernel
 def _keep(memo, key, slot, v, exact):
     """Keep v under ``key``, as :func:`ssm.planners.kernels.store` does, or at ``slot`` if
     the key has one (a bound: a value, or a later bound, replaces it)."""
@@ -214,7 +214,7 @@ def _keep(memo, key, slot, v, exact):
     memo[3][slot] = exact
 
 
-@njit(cache=True)
+@kernel
 def _rejected_on(memo, slot, rule):
     """Whether a candidate stopped early before is rejected on the bound it was stopped on
     (below the current value the draw is due; a bound that no longer rejects is evaluated)."""
@@ -222,7 +222,7 @@ def _rejected_on(memo, slot, rule):
     return bound < rule[_V_CUR] and not _accept(bound, rule)
 
 
-@njit(cache=True)
+@kernel
 def _nonempty(rows0):
     """The number of non-empty maps: the least sum of any step of eq. 5.2."""
     c = 0
@@ -234,7 +234,7 @@ def _nonempty(rows0):
     return c
 
 
-@njit(cache=True)
+@kernel
 def _steps(rows0, cells, t0, tx, nx, k, out, ws, rule):
     """Eq. 5.2's sums into ``out``; returns how many steps were evolved (H unless ``rule``
     rejected the plan first, on grids one word a row)."""
@@ -244,7 +244,7 @@ def _steps(rows0, cells, t0, tx, nx, k, out, ws, rule):
     return cells.shape[0]
 
 
-@njit(cache=True)
+@kernel
 def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws, rule):
     """:func:`_steps_words` for grids at most 64 cells wide (every grid of the thesis), the
     same sums in about half the time (:func:`_step_one_word`)."""
@@ -261,7 +261,7 @@ def _steps_one_word(rows0, cells, t0, tx, nx, k, out, ws, rule):
     return H
 
 
-@njit(cache=True)
+@kernel
 def _start_one_word(rows0, ws):
     """The maps ``rows0`` into the workspace of :func:`_step_one_word` (the spread's scratch
     rows hold the union footprint, all zero); returns the workspace."""
@@ -272,7 +272,7 @@ def _start_one_word(rows0, ws):
     return ws
 
 
-@njit(cache=True)
+@kernel
 def _step_one_word(maps, count, bounds, union, cells, u, spread, valid, nx, k):
     """Step u of eq. 5.2 in place on maps of one word a row; returns sum_lam E_lam. The
     step's union footprint is built once, as one word a row, and cleared from every map in
@@ -336,7 +336,7 @@ def _step_one_word(maps, count, bounds, union, cells, u, spread, valid, nx, k):
 CHECKPOINT = 5
 
 
-@njit(cache=True)
+@kernel
 def _save(saved, c, maps, count, bounds):
     words, sizes, spans = saved
     for lam in range(maps.shape[0]):
@@ -347,7 +347,7 @@ def _save(saved, c, maps, count, bounds):
         spans[c, lam, 0], spans[c, lam, 1] = lo, hi
 
 
-@njit(cache=True)
+@kernel
 def _restore(saved, c, maps, count, bounds):
     """Checkpoint c into the workspace, zero outside its bounds."""
     words, sizes, spans = saved
@@ -360,7 +360,7 @@ def _restore(saved, c, maps, count, bounds):
         bounds[lam, 0], bounds[lam, 1] = lo, hi
 
 
-@njit(cache=True)
+@kernel
 def _resume(saved, s, record, cells, t0, tx, nx, k, ref_out, out, ws, rule):
     """Eq. 5.2's sums ``out`` along ``cells``, which equal the reference plan's cells before
     step s, from the reference's last checkpoint at or before s (its sums before that are
@@ -390,7 +390,7 @@ def _resume(saved, s, record, cells, t0, tx, nx, k, ref_out, out, ws, rule):
     return H
 
 
-@njit(cache=True)
+@kernel
 def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
     maps, tmp, count, taken, where_j, where_q, spans, rows, bounds = ws
     n, ny, nw = rows0.shape
@@ -442,7 +442,7 @@ def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
         out[u] = total
 
 
-@njit(cache=True)
+@kernel
 def joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
     """The vehicles' cells at steps 1..H (H, m), agent a flying straight from (x0[a], y0[a])
     through the candidate centres ``seqs[a, :n[a]]`` at ``step`` metres per step and holding at
@@ -455,7 +455,7 @@ def joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _agent_cells(seq, na, cand_x, cand_y, x0, y0, step, h, nx, ny, out):
     vx = np.empty(na)
     vy = np.empty(na)
@@ -469,7 +469,7 @@ def _agent_cells(seq, na, cand_x, cand_y, x0, y0, step, h, nx, ny, out):
         out[u] = j * nx + i
 
 
-@njit(cache=True)
+@kernel
 def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step, h, nx, ny):
     """``cells`` holds the current plan's cells: recompute the columns of the agents whose
     sequence the mutation changed (one, or two after a segment swap)."""
@@ -484,7 +484,7 @@ def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, ste
                          cells[:, a])
 
 
-@njit(cache=True)
+@kernel
 def _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws):
     cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
     _steps(rows0, cells, t0, tx, nx, k, out, ws, _rule())
@@ -499,7 +499,7 @@ def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0,
     return _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws)
 
 
-@njit(cache=True)
+@kernel
 def _key(seqs, n, cand_x, cand_y, x0, y0, need):
     """The memo key (:func:`ssm.planners.kernels.mix`) of the part of a plan its value
     depends on: each agent's vertices up to the one it heads for when it has flown ``need``
@@ -518,7 +518,7 @@ def _key(seqs, n, cand_x, cand_y, x0, y0, need):
     return a, b
 
 
-@njit(cache=True)
+@kernel
 def _cells_key(cells):
     """The memo key of cells per step."""
     a, b = kernels.HASH0
@@ -529,7 +529,7 @@ def _cells_key(cells):
     return a, b
 
 
-@njit(cache=True)
+@kernel
 def _first_change(cells, ref_cells):
     """The first step at which any agent's cell differs from the reference plan's (H: none)."""
     H, m = cells.shape
@@ -540,7 +540,7 @@ def _first_change(cells, ref_cells):
     return H
 
 
-@njit(cache=True)
+@kernel
 def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, H, step,
                    h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
     """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation

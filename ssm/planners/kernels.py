@@ -24,8 +24,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.typed import Dict
+
+from ssm.planners.jit import kernel
 
 SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
 
@@ -39,13 +41,13 @@ _S29 = np.uint64(29)
 MEMO_SIZE = 1 << 20  # most values one memo keeps (16 MB)
 
 
-@njit(cache=True)
+@kernel
 def seed(value: int) -> None:
     """Seed numba's own generator (used by the mutations and the acceptance test)."""
     np.random.seed(value)
 
 
-@njit(cache=True)
+@kernel
 def _cell(x, y, h, nx, ny):
     i = math.floor(x / h)
     j = math.floor(y / h)
@@ -54,7 +56,7 @@ def _cell(x, y, h, nx, ny):
     return i, j
 
 
-@njit(cache=True)
+@kernel
 def _advance(px, py, seg, vx, vy, n, dist):
     """Move ``dist`` metres along the polyline from (px, py) towards vertex ``seg``; the
     vehicle holds at the last vertex once it is reached."""
@@ -76,7 +78,7 @@ def _advance(px, py, seg, vx, vy, n, dist):
     return px, py, seg
 
 
-@njit(cache=True)
+@kernel
 def _sweep(ci, cj, k, nx, ny, covered, pu):
     """Mark F(c) covered; return the unknown mass of the cells it newly covers."""
     mass = 0.0
@@ -89,13 +91,13 @@ def _sweep(ci, cj, k, nx, ny, covered, pu):
     return mass
 
 
-@njit(cache=True)
+@kernel
 def _b(bstar, s):
     n = bstar.shape[0]
     return bstar[s] if s < n else bstar[n - 1]
 
 
-@njit(cache=True)
+@kernel
 def _cum(cumb, s):
     # sum_{r < s} B*(r), extended with the table's last value
     n = cumb.shape[0] - 1
@@ -104,7 +106,7 @@ def _cum(cumb, s):
     return cumb[n] + (s - n) * (cumb[n] - cumb[n - 1])
 
 
-@njit(cache=True)
+@kernel
 def polyline_length(x0, y0, vx, vy, n):
     total = 0.0
     px, py = x0, y0
@@ -114,7 +116,7 @@ def polyline_length(x0, y0, vx, vy, n):
     return total
 
 
-@njit(cache=True)
+@kernel
 def build_path(idx, n, cand_x, cand_y, cand_kind, alive, x0, y0, need, out_x, out_y, out_kind,
                out_cand, cap=-1):
     """Vertices of the candidate sequence ``idx[:n]``, extended by the *complement* rule when
@@ -163,7 +165,7 @@ def build_path(idx, n, cand_x, cand_y, cand_kind, alive, x0, y0, need, out_x, ou
     return m
 
 
-@njit(cache=True)
+@kernel
 def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap):
     """Nearest allowed candidate next, each once, until the path is ``need`` metres long."""
     out = np.empty(cap, dtype=np.int64)
@@ -191,7 +193,7 @@ def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap):
     return out[:m]
 
 
-@njit(cache=True)
+@kernel
 def fsoa_sum_joint(x0, y0, vx, vy, start, n, u0, H, step, h, nx, ny, k, pu, covered0, bstar,
                    cumb, ti, tj, anchor0, q0, found_t, n_found):
     """Expected sum of rewards over steps u0+1..H of the joint FSOA in which agent a flies
@@ -235,7 +237,7 @@ def fsoa_sum_joint(x0, y0, vx, vy, start, n, u0, H, step, h, nx, ny, k, pu, cove
     return total
 
 
-@njit(cache=True)
+@kernel
 def _checker(ti, tj, ci, cj, k):
     """The first agent whose footprint covers cell (ti, tj), or -1."""
     for a in range(ci.shape[0]):
@@ -244,7 +246,7 @@ def _checker(ti, tj, ci, cj, k):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def fsoa_sum(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered0, bstar, cumb,
              ti, tj, anchor0, q0, found_t, n_found):
     """:func:`fsoa_sum_joint` for one agent flying ``v[:n]`` from (x0, y0)."""
@@ -254,7 +256,7 @@ def fsoa_sum(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered0, bstar, 
         h, nx, ny, k, pu, covered0, bstar, cumb, ti, tj, anchor0, q0, found_t, n_found)
 
 
-@njit(cache=True)
+@kernel
 def _known_sum(bstar, u, anchor, alive):
     r = 0.0
     for lam in range(anchor.shape[0]):
@@ -263,7 +265,7 @@ def _known_sum(bstar, u, anchor, alive):
     return r
 
 
-@njit(cache=True)
+@kernel
 def _branch_on_loss(px, py, seg, bx, by, bkind, bcand, nb, lost, alive, mon_x, mon_y,
                     mon_kind, n_mon, out_x, out_y, out_kind, out_cand):
     """Algorithm 4 on the loss of targets ``lost``: from the remaining path chi^r (vertices
@@ -329,7 +331,7 @@ def _branch_on_loss(px, py, seg, bx, by, bkind, bcand, nb, lost, alive, mon_x, m
     return m
 
 
-@njit(cache=True)
+@kernel
 def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, pu, covered0,
                        bstar, cumb, ti, tj, anchor0, alive0, uniforms):
     """Mean over the rollouts (rows of ``uniforms``) of the sum of rewards over steps 1..H of
@@ -577,7 +579,7 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     return grand / m_roll
 
 
-@njit(cache=True)
+@kernel
 def _split(members, lo, hi, uniforms, check_draw, check_b, n_checks, bounds, scratch):
     """Reorder ``members[lo:hi]`` into runs of equal outcomes of this step's checks (check
     c passes for rollout r when ``uniforms[r, check_draw[c]] < check_b[c]``); the runs are
@@ -611,7 +613,7 @@ def _split(members, lo, hi, uniforms, check_draw, check_b, n_checks, bounds, scr
     return n_runs
 
 
-@njit(cache=True)
+@kernel
 def _copy_group(g, f, m, on_base, g_x, g_y, g_kind, g_cand, g_nb, g_px, g_py, g_seg, g_cov,
                 g_anchor, g_alive):
     """Slot f becomes a copy of slot g's routes, poses and belief."""
@@ -629,7 +631,7 @@ def _copy_group(g, f, m, on_base, g_x, g_y, g_kind, g_cand, g_nb, g_px, g_py, g_
     g_alive[f] = g_alive[g]
 
 
-@njit(cache=True)
+@kernel
 def first_event(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered, bstar, ti, tj,
                 anchor, alive, found_t, n_found, uniforms):
     """Fly ``v[:n]`` from step u0 until the first branching event (hybrid policy, eq. 4.14):
@@ -674,7 +676,7 @@ def first_event(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered, bstar
     return H, total, px, py, seg, n_found
 
 
-@njit(cache=True)
+@kernel
 def mutate(seq, n, cap, n_cand):
     """One mutation of section 4.4.2 on ``seq[:n]`` in place: add, prune, swap (two vertices,
     or one with a new candidate) or null, chosen uniformly. Returns the new length."""
@@ -700,7 +702,7 @@ def mutate(seq, n, cap, n_cand):
     return n
 
 
-@njit(cache=True)
+@kernel
 def mutate_joint(seqs, n, cap, n_cand):
     """One mutation of a joint plan in place (section 6.2.4): with several agents, a
     *segment swap* (the tails of two agents' sequences exchanged, Fig. 6.1) one time in
@@ -729,7 +731,7 @@ def mutate_joint(seqs, n, cap, n_cand):
     n[a] = mutate(seqs[a], n[a], cap, n_cand)
 
 
-@njit(cache=True)
+@kernel
 def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h, nx, ny,
                    k, pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t, n_found,
                    uniforms):
@@ -762,7 +764,7 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
     return s / (H - u0)
 
 
-@njit(cache=True)
+@kernel
 def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, cand_y,
                  cand_kind, x0, y0, u0, H, step, h, nx, ny, k, pu, covered, bstar, cumb, ti,
                  tj, anchor, alive, found_t, n_found, uniforms):
@@ -803,7 +805,7 @@ def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, 
     return best, n_best, v_best
 
 
-@njit(cache=True)
+@kernel
 def mix(a, b, value):
     """The memo key ``(a, b)`` extended by one integer."""
     v = np.uint64(value)
@@ -812,7 +814,7 @@ def mix(a, b, value):
     return a, b ^ (b >> _S29)
 
 
-@njit(cache=True)
+@kernel
 def plan_key(seqs, n):
     """The memo key of a whole joint plan ``seqs[a, :n[a]]``."""
     a, b = HASH0
@@ -823,7 +825,7 @@ def plan_key(seqs, n):
     return a, b
 
 
-@njit(cache=True)
+@kernel
 def new_memo(size):
     """An empty memo of values by key, holding at most ``min(size, MEMO_SIZE)``."""
     size = min(size, MEMO_SIZE)
@@ -831,7 +833,7 @@ def new_memo(size):
             np.empty(size, dtype=np.uint64), np.empty(size))
 
 
-@njit(cache=True)
+@kernel
 def slot_of(memo, key):
     """The slot of ``key`` in the memo, or -1."""
     index, second = memo[0], memo[1]
@@ -840,7 +842,7 @@ def slot_of(memo, key):
     return slot if slot >= 0 and second[slot] == b else -1
 
 
-@njit(cache=True)
+@kernel
 def recall(memo, key):
     """(value, True) if ``key`` is in the memo, else (0.0, False)."""
     slot = slot_of(memo, key)
@@ -849,7 +851,7 @@ def recall(memo, key):
     return 0.0, False
 
 
-@njit(cache=True)
+@kernel
 def store(memo, key, v):
     """Keep v under ``key`` unless its first hash is taken (by a different second one: then
     nothing is kept) or the memo is full; returns its slot (-1: not kept)."""
@@ -864,7 +866,7 @@ def store(memo, key, v):
     return slot
 
 
-@njit(cache=True)
+@kernel
 def copy_plan(dst, n_dst, src, n_src):
     """Copy the joint plan ``src[a, :n_src[a]]`` into ``dst`` and ``n_dst``."""
     for a in range(n_src.shape[0]):
@@ -872,27 +874,27 @@ def copy_plan(dst, n_dst, src, n_src):
         n_dst[a] = n_src[a]
 
 
-@njit(cache=True)
+@kernel
 def temperature(t_start, t_end, it, iterations):
     """The geometric schedule of Algorithm 5: t_start at the first iteration, t_end at the
     last."""
     return t_start * (t_end / t_start) ** (it / max(iterations - 1, 1))
 
 
-@njit(cache=True)
+@kernel
 def uniform():
     """One draw from numba's generator (seeded by :func:`seed`), in [0, 1)."""
     return np.random.random()
 
 
-@njit(cache=True)
+@kernel
 def accept(v, v_cur, k_b, temp):
     """Algorithm 5's acceptance test (maximising): always uphill, else with probability
     exp(-(v_cur - v) / (k_B T))."""
     return v >= v_cur or uniform() <= math.exp(-(v_cur - v) / (k_b * temp))
 
 
-@njit(cache=True)
+@kernel
 def evaluate(mode, seq, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h, nx, ny, k,
              pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t, n_found, uniforms):
     """:func:`evaluate_joint` for one agent's sequence ``seq[:n]`` from (x0, y0)."""
@@ -903,7 +905,7 @@ def evaluate(mode, seq, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h, nx
                           ti, tj, anchor, alive, found_t, n_found, uniforms)
 
 
-@njit(cache=True)
+@kernel
 def anneal(mode, seq0, n0, cap, iterations, t_start, t_end, k_b, cand_x, cand_y, cand_kind,
            x0, y0, u0, H, step, h, nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, alive,
            found_t, n_found, uniforms):
