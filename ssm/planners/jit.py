@@ -51,7 +51,7 @@ def cache_root(sources: Sequence[Path]) -> Path:
     in_tree = sources[0].parent / "__pycache__"
     if _writable(in_tree):
         return in_tree
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "ssm"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ssm"
 
 
 def cache_dir(sources: Sequence[Path]) -> Path:

@@ -73,3 +73,14 @@ def test_every_kernel_module_is_in_the_digest():
     assert users == set(jit.KERNEL_SOURCES)
     folder = jit.cache_dir(jit.KERNEL_SOURCES)
     assert folder.name == jit.PREFIX + jit.sources_digest(jit.KERNEL_SOURCES)
+
+
+def test_cache_root_prefers_the_users_numba_dir_then_the_tree_then_the_users_cache(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(jit.config, "CACHE_DIR", str(tmp_path / "numba"))
+    assert jit.cache_root(jit.KERNEL_SOURCES) == tmp_path / "numba"
+    monkeypatch.setattr(jit.config, "CACHE_DIR", "")
+    assert jit.cache_root(jit.KERNEL_SOURCES) == jit.HERE / "__pycache__"
+    monkeypatch.setattr(jit, "_writable", lambda folder: False)  # a read-only install
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert jit.cache_root(jit.KERNEL_SOURCES) == tmp_path / "xdg" / "ssm"
