@@ -8,7 +8,7 @@ for GAP minutes, and prints for each run:
 - per planner, the median over cells of (the run's mean CPU per plan in a cell) / (the first
   run's in the same cell): how much slower or faster the machine was;
 - the cooperative to non-cooperative CPU ratio per cell, averaged per number of agents: the
-  figure of docs/performance.md that does not depend on the machine's speed.
+  figure of docs/performance.md that the machine's speed moves much less.
 
 Usage: python benchmarks/timing_by_run.py docs/results/fig6_15.sqlite [--gap 12]
 Read only: the store is opened immutable.
@@ -40,7 +40,8 @@ def load_rows(store: Path) -> list[tuple[str, str, float, float]]:
         ).fetchall()
     finally:
         con.close()
-    return [(c, p, f, json.loads(t)[CPU_KEY]) for c, p, f, t in rows if CPU_KEY in t]
+    timed = [(c, p, f, json.loads(t)) for c, p, f, t in rows]
+    return [(c, p, f, t[CPU_KEY]) for c, p, f, t in timed if CPU_KEY in t]
 
 
 def split_runs(rows: list, gap_s: float) -> list[list]:
