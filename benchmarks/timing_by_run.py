@@ -88,9 +88,9 @@ def main() -> None:
         means = cell_means(run)
         span = f"{stamp(run[0][2]):%Y-%m-%d %H:%M} to {stamp(run[-1][2]):%H:%M}"
         print(f"run {i + 1}: {len(run)} missions, {span}")
-        for planner in sorted({p for _, p in means}):
+        for planner in sorted({p for _, p in means}) if i else ():  # run 1 is the reference
             r = [means[k] / first[k] for k in means if k[1] == planner and k in first]
-            if i and r:
+            if r:
                 print(f"  {planner}: CPU per plan x{statistics.median(r):.2f} of run 1"
                       f" (median over {len(r)} cells, x{min(r):.2f}-{max(r):.2f})")
         ratios = ratio_per_m(means)
