@@ -21,6 +21,16 @@ from ssm.validation import ConfigError
 STYLES = ["-o", "--s", "-.^", ":D", "-v", "--P", "-.X", ":*"]
 
 
+def recorded_panels(exp: dict[str, Any], groups: dict[tuple, list[ResultRow]],
+                    panel_dims: list[str]) -> list[tuple]:
+    """The panel axes' value combinations, in file order, that hold at least one recorded
+    case. A panel none was recorded for (a cell the constraints exclude, e.g. n < m, or one a
+    partial sweep has not reached yet) is left out rather than drawn empty."""
+    recorded = {key[:len(panel_dims)] for key in groups}
+    combos = itertools.product(*[dimension_labels(exp, d) for d in panel_dims])
+    return [pv for pv in combos if pv in recorded] or [()]
+
+
 def draw_figure(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any],
                 path: Path) -> Path:
     x_dim, s_dim = spec["x"], spec["series"]
@@ -28,9 +38,9 @@ def draw_figure(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     # any other axis with several values gets its own panels rather than being pooled
     extra = [a["name"] for a in exp["axes"] if a["name"] not in used and len(a["labels"]) > 1]
     panel_dims = list(spec["panels"]) + extra
-    panel_vals = list(itertools.product(*[dimension_labels(exp, d) for d in panel_dims])) or [()]
     xs, series = dimension_labels(exp, x_dim), dimension_labels(exp, s_dim)
     groups = group(rows, [*panel_dims, s_dim, x_dim])
+    panel_vals = recorded_panels(exp, groups, panel_dims)
     ncol = min(3, len(panel_vals))
     nrow = -(-len(panel_vals) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.6 * nrow), squeeze=False,

@@ -218,6 +218,38 @@ def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     assert (named / "tiny.md").read_text() in capsys.readouterr().out
 
 
+def test_plot_leaves_out_the_panels_of_cells_the_constraints_exclude(tmp_path):
+    from ssm.plots import draw_figure
+    from ssm.store import ResultRow
+
+    # the thesis's n >= m: of the four (m, n) panels, (3, 2) was never run
+    exp = {"title": "t", "name": "n", "source": "s", "seed": 1, "cases": 2,
+           "planners": ["cooperative"], "metrics": ["average_uncertainty"],
+           "axes": [{"name": "agents.count", "labels": [2, 3]},
+                    {"name": "targets.count", "labels": [2, 3]},
+                    {"name": "targets.speed", "labels": [1.0, 2.0]}],
+           "figures": [], "tables": []}
+    rows = [ResultRow(f"{m}{n}{v}{i}", {"agents.count": m, "targets.count": n,
+                                        "targets.speed": v}, "cooperative", i, "completed",
+                      None, {"average_uncertainty": 10.0 * m + n + i}, {})
+            for m, n in ((2, 2), (2, 3), (3, 3)) for v in (1.0, 2.0) for i in range(2)]
+    spec = {"name": "f", "metric": "average_uncertainty", "x": "targets.speed",
+            "series": "planner", "panels": ["agents.count", "targets.count"], "kind": "line",
+            "title": ""}
+
+    def size(path):  # a PNG's width and height, from its IHDR chunk
+        head = path.read_bytes()[16:24]
+        return int.from_bytes(head[:4], "big"), int.from_bytes(head[4:], "big")
+
+    three = size(draw_figure(exp, rows, spec, tmp_path / "three.png"))
+    assert three == (round(3 * 4.6 * 110), round(3.6 * 110))  # one row of three panels
+    rows += [ResultRow(f"32{v}", {"agents.count": 3, "targets.count": 2, "targets.speed": v},
+                       "cooperative", 0, "completed", None, {"average_uncertainty": 1.0}, {})
+             for v in (1.0, 2.0)]
+    four = size(draw_figure(exp, rows, spec, tmp_path / "four.png"))
+    assert four == (round(3 * 4.6 * 110), round(2 * 3.6 * 110))  # a fourth panel: two rows
+
+
 def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
     from ssm.report import render_report
     from ssm.store import ResultRow
