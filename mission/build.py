@@ -186,13 +186,16 @@ def build_mission(
         )
 
     if opts.end is EndAction.LOITER:
+        # param4 (yaw) is 0, not NaN: ArduPilot refuses NaN here (AP_Mission::
+        # sanity_check_params allows it only in WAYPOINT, LAND and TAKEOFF), and a fixed
+        # wing has no use for it.
         add(
             MAV_CMD_NAV_LOITER_UNLIM,
             frame,
             0.0,
             0.0,
             opts.loiter_radius_m,
-            NAN,
+            0.0,
             float(lat[-1]),
             float(lon[-1]),
             alt,

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from mission.build import EndAction, MissionOptions, build_mission
+from mission.firmware import Firmware
 from mission.geo import AltitudeFrame, GeoReference
 from mission.protocol import MissionClient, MissionError, Timeouts, VehicleId
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
@@ -376,6 +377,10 @@ class MavlinkVehicle:
         alt = self.geo.altitude(self.height_m, self.frame)
         v = self.client.vehicle
         assert v is not None
+        # param4: 0 (loiter clockwise) for ArduPlane, which reads it with is_zero() and
+        # crashes its SITL on NaN; NaN ("keep the yaw") for PX4 (mission.firmware).
+        firmware = Firmware.of_autopilot(v.autopilot)
+        param4 = float("nan") if firmware is Firmware.PX4 else 0.0
         self._command(
             "MAV_CMD_DO_REPOSITION",
             lambda _confirmation: self.link.mav.command_int_encode(
@@ -388,7 +393,7 @@ class MavlinkVehicle:
                 -1.0,
                 1.0,  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
                 0.0,
-                float("nan"),
+                param4,
                 round(lat * 1e7),
                 round(lon * 1e7),
                 float(alt),

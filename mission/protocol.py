@@ -38,6 +38,7 @@ from typing import TypeVar
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from mission.firmware import Firmware, first_refusal
 from mission.items import (
     AMSL_FRAMES,
     GLOBAL_FRAMES,
@@ -155,6 +156,19 @@ def validate_for_upload(mission: Mission, max_items: int = MAX_ITEMS) -> None:
                 )
 
 
+def check_firmware_rules(mission: Mission, firmware: Firmware) -> None:
+    """Raise a one-line ValueError if ``firmware`` would refuse an item of ``mission``."""
+    refused = first_refusal(mission.items, firmware)
+    if refused is not None:
+        seq, result = refused
+        it = mission.items[seq]
+        raise ValueError(
+            f"mission item {seq} (MAV_CMD {it.command}, frame {it.frame}, params "
+            f"{it.param1:g}, {it.param2:g}, {it.param3:g}, {it.param4:g}) would be refused by "
+            f"{firmware.value} with {result_name(result)}; nothing was sent"
+        )
+
+
 class MissionClient:
     """Mission protocol client over one MAVLink connection string (see :mod:`mission.link`).
 
@@ -224,12 +238,18 @@ class MissionClient:
 
     # --- operations ---------------------------------------------------------------------------
 
-    def upload(self, mission: Mission, max_items: int = MAX_ITEMS) -> None:
+    def upload(
+        self, mission: Mission, max_items: int = MAX_ITEMS, *, firmware_rules: bool = True
+    ) -> None:
         """Upload ``mission``; returns once the vehicle sent MAV_MISSION_ACCEPTED after
-        requesting every item. Raises ValueError (invalid mission, nothing sent),
-        :class:`MissionRejected`, :class:`MissionTimeout` or :class:`MissionProtocolError`."""
+        requesting every item. Raises ValueError (invalid mission, or an item the vehicle's
+        firmware would refuse, :mod:`mission.firmware`; nothing sent), :class:`MissionRejected`,
+        :class:`MissionTimeout` or :class:`MissionProtocolError`. ``firmware_rules=False``
+        skips the firmware check (for tests of what a vehicle does with a bad item)."""
         validate_for_upload(mission, max_items)
         v = self.connect()
+        if firmware_rules:
+            check_firmware_rules(mission, Firmware.of_autopilot(v.autopilot))
         m = self.link.mav
         items = mission.items
         n = len(items)

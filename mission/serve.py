@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from mission.firmware import Firmware, reposition_problem
 from mission.geo import AltitudeFrame, GeoReference
 from mission.items import (
     GLOBAL_FRAMES,
@@ -59,7 +60,7 @@ from mission.items import (
 )
 from mission.link import MavLink, parse_connection
 from mission.protocol import RELATIVE_ALTITUDE_RANGE
-from mission.vehicle_side import MissionVehicle
+from mission.vehicle_side import MissionVehicle, autopilot_of
 from ssm.vehicle import Vehicle, VehicleFault, WaypointPath
 
 # ArduPlane's custom modes (ArduPlane/mode.h), which MAVProxy and QGC name for a fixed wing.
@@ -72,6 +73,9 @@ MODE_NAMES = {
     MODE_LOITER: "LOITER",
     MODE_GUIDED: "GUIDED",
 }
+# PX4's custom modes (px4_custom_mode.h: main_mode << 16 | sub_mode << 24) for ours.
+_PX4_MAIN_MANUAL, _PX4_MAIN_AUTO = 1, 4
+_PX4_SUB = {MODE_AUTO: 4, MODE_LOITER: 3, MODE_GUIDED: 3, MODE_RTL: 5}  # MISSION, LOITER, RTL
 _DEFAULT_ORIGIN = (-35.363261, 149.165230, 584.0)  # ArduPilot SITL's default home (CMAC)
 
 CMD_ARM_DISARM = mavlink2.MAV_CMD_COMPONENT_ARM_DISARM
@@ -109,6 +113,7 @@ class ServeConfig:
     home_item: bool = True
     item_timeout_s: float = 0.25  # mission protocol: wait for each uploaded item (spec: 250 ms)
     retries: int = 5  # mission protocol: re-requests of one item before cancelling (spec: 5)
+    firmware: Firmware = Firmware.ARDUPILOT  # whose mission rules, modes and heartbeat
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_radius", "speedup", "rate_hz", "item_timeout_s"):
@@ -182,18 +187,22 @@ class ServedAircraft:
         self.geo = cfg.geo
         self.vehicle = vehicle
         self.link = MavLink(connection, cfg.system_id, cfg.component_id)
-        self.missions = MissionVehicle(
-            self.link,
-            item_timeout_s=cfg.item_timeout_s,
-            retries=cfg.retries,
-            heartbeat=False,
-            on_stored=self._on_mission_stored,
-            on_set_current=self._on_set_current,
-        )
         x, y, course = cfg.start
         vehicle.reset(x, y, course)
         self.home_xy = (float(x), float(y))
         self.home = self.geo.to_geodetic(x, y, 0.0)  # lat, lon, alt_amsl
+        ardupilot = cfg.firmware is Firmware.ARDUPILOT
+        self.missions = MissionVehicle(
+            self.link,
+            item_timeout_s=cfg.item_timeout_s,
+            retries=cfg.retries,
+            # ArduPilot gives its home back as item 0 of a download
+            home=tuple(float(v) for v in self.home) if ardupilot and cfg.home_item else None,
+            firmware=cfg.firmware,
+            heartbeat=False,
+            on_stored=self._on_mission_stored,
+            on_set_current=self._on_set_current,
+        )
         self.height = float(cfg.height_m)  # metres above home
         self.armed = False
         self.mode = MODE_MANUAL
@@ -342,12 +351,31 @@ class ServedAircraft:
         self.link.send(
             self._m.heartbeat_encode(
                 mavlink2.MAV_TYPE_FIXED_WING,
-                mavlink2.MAV_AUTOPILOT_GENERIC,
+                autopilot_of(self.cfg.firmware),
                 base,
-                self.mode,
+                self.custom_mode(),
                 status,
             )
         )
+
+    def custom_mode(self) -> int:
+        """The HEARTBEAT's custom_mode of our mode, in the emulated firmware's numbers."""
+        if self.cfg.firmware is Firmware.PX4:
+            if self.mode in _PX4_SUB:
+                return (_PX4_MAIN_AUTO << 16) | (_PX4_SUB[self.mode] << 24)
+            return _PX4_MAIN_MANUAL << 16
+        return self.mode
+
+    def mode_of(self, custom_mode: int) -> int | None:
+        """Our mode for a custom_mode in the emulated firmware's numbers (None: not flown)."""
+        if self.cfg.firmware is Firmware.PX4:
+            main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+            if main == _PX4_MAIN_MANUAL:
+                return MODE_MANUAL
+            if main == _PX4_MAIN_AUTO:
+                return {4: MODE_AUTO, 3: MODE_GUIDED, 5: MODE_RTL}.get(sub)
+            return None
+        return custom_mode if custom_mode in MODE_NAMES else None
 
     def _status(self, severity: int, text: str) -> None:
         self.link.send(self._m.statustext_encode(severity, text[:50].encode()))
@@ -363,7 +391,9 @@ class ServedAircraft:
                 return
             if kind == "SET_MODE":
                 if msg.base_mode & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                    self.set_mode(int(msg.custom_mode))
+                    mode = self.mode_of(int(msg.custom_mode))
+                    if mode is not None:
+                        self.set_mode(mode)
                 return
             if kind == "SET_POSITION_TARGET_GLOBAL_INT":
                 self._on_position_target(msg)
@@ -396,7 +426,8 @@ class ServedAircraft:
                 return denied
             if not int(p[0]) & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return mavlink2.MAV_RESULT_UNSUPPORTED
-            return ok if self.set_mode(int(p[1])) else denied
+            mode = self.mode_of(int(p[1]))
+            return ok if mode is not None and self.set_mode(mode) else denied
         if cmd == CMD_MISSION_START:
             if len(self._flyable_items()) == 0:
                 return denied
@@ -426,6 +457,11 @@ class ServedAircraft:
 
     def _on_reposition(self, msg, is_int: bool) -> int:
         p = [msg.param1, msg.param2, msg.param3, msg.param4]
+        problem = reposition_problem(p[3], self.cfg.firmware)
+        if problem is not None:
+            # The real ArduPlane SITL dies here; we refuse loudly instead, so tests see it.
+            self._status(mavlink2.MAV_SEVERITY_CRITICAL, "DO_REPOSITION param4 not a number")
+            return mavlink2.MAV_RESULT_FAILED
         flags = int(p[1]) if math.isfinite(p[1]) else 0
         if self.mode != MODE_GUIDED and not flags & REPOSITION_CHANGE_MODE:
             return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
@@ -711,6 +747,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--retries", type=int, default=5, help="mission upload: re-requests of an item (default 5)"
     )
+    p.add_argument(
+        "--firmware",
+        choices=[f.value for f in Firmware],
+        default=Firmware.ARDUPILOT.value,
+        help="whose mission rules, custom modes and HEARTBEAT to follow (default ardupilot; "
+        "mission.firmware cites the source of each rule)",
+    )
     p.add_argument("--duration", type=float, default=None, help="stop after this many wall seconds")
 
 
@@ -745,9 +788,10 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
         speedup=args.speedup,
         rate_hz=args.rate,
         system_id=args.system,
-        home_item=not args.no_home_item,
+        home_item=not (args.no_home_item or args.firmware == Firmware.PX4.value),
         item_timeout_s=args.item_timeout,
         retries=args.retries,
+        firmware=Firmware(args.firmware),
     )
 
 

@@ -7,6 +7,11 @@ retries, drops and re-requests out-of-sequence items, keeps the old mission unti
 is complete (uploads are atomic), serves downloads, MISSION_CLEAR_ALL and
 MISSION_SET_CURRENT, sends HEARTBEAT at 1 Hz and MISSION_CURRENT at 1 Hz.
 
+With ``firmware`` (:class:`mission.firmware.Firmware`) it follows that autopilot's rules:
+an item the firmware refuses aborts the upload with the firmware's MAV_MISSION_RESULT, and
+ArduPilot's downloads give back the items as ArduPilot stores them (NaN params as 0, whole
+metres of acceptance radius, ...); the HEARTBEAT names the autopilot.
+
 It can also play a difficult vehicle: ``max_items`` (MAV_MISSION_NO_SPACE for larger
 uploads), ``reject_commands`` (a MAV_MISSION_RESULT for items with those MAV_CMDs), and
 ``home`` (ArduPilot's habit of reporting its own home as item 0 on download).
@@ -27,6 +32,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from mission.firmware import ACCEPTED, Firmware, ardupilot_home_item, item_result, stored_item
 from mission.items import GLOBAL_FRAMES, MAX_ITEMS, POSITIONAL_COMMANDS, MissionItem
 from mission.link import MavLink
 
@@ -57,6 +63,7 @@ class MissionVehicle:
         reject_commands: Mapping[int, int] | None = None,
         legacy_requests: bool = False,
         home: tuple[float, float, float] | None = None,
+        firmware: Firmware | None = None,
         heartbeat: bool = True,
         on_stored: Callable[[tuple[MissionItem, ...]], None] | None = None,
         on_set_current: Callable[[int], None] | None = None,
@@ -78,6 +85,7 @@ class MissionVehicle:
         self.reject_commands = dict(reject_commands or {})
         self.legacy_requests = legacy_requests
         self.home = home
+        self.firmware = firmware
         self.mission: tuple[MissionItem, ...] = ()
         self.current = 0
         self.uploads_completed = 0
@@ -151,7 +159,7 @@ class MissionVehicle:
             self.link.send(
                 self._m.heartbeat_encode(
                     mavlink2.MAV_TYPE_FIXED_WING,
-                    mavlink2.MAV_AUTOPILOT_GENERIC,
+                    autopilot_of(self.firmware),
                     0,
                     0,
                     mavlink2.MAV_STATE_STANDBY,
@@ -258,7 +266,14 @@ class MissionVehicle:
         if item.command in self.reject_commands:
             self._fail(self.reject_commands[item.command])
             return
-        if item.command in POSITIONAL_COMMANDS and item.frame not in GLOBAL_FRAMES:
+        if self.firmware is not None:
+            result = item_result(item, self.firmware)
+            if result != ACCEPTED:
+                self._fail(result)
+                return
+            if self.firmware is Firmware.ARDUPILOT:
+                item = stored_item(item)
+        elif item.command in POSITIONAL_COMMANDS and item.frame not in GLOBAL_FRAMES:
             self._fail(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
             return
         up.items.append(item)
@@ -293,20 +308,20 @@ class MissionVehicle:
         it = self.mission[seq]
         if seq == 0 and self.home is not None:
             # ArduPilot reports its own home as item 0 (MAV_FRAME_GLOBAL, altitude AMSL).
-            it = MissionItem(
-                0,
-                mavlink2.MAV_FRAME_GLOBAL,
-                it.command,
-                it.current,
-                it.autocontinue,
-                x=self.home[0],
-                y=self.home[1],
-                z=self.home[2],
-            )
+            it = ardupilot_home_item(self.home)
         self.link.send(
             it.encode_int(self._m, partner[0], partner[1], seq, 1 if seq == self.current else 0,
                           MISSION)
         )
+
+
+def autopilot_of(firmware: Firmware | None) -> int:
+    """The HEARTBEAT ``autopilot`` of a vehicle playing ``firmware`` (GENERIC for none)."""
+    if firmware is Firmware.ARDUPILOT:
+        return mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+    if firmware is Firmware.PX4:
+        return mavlink2.MAV_AUTOPILOT_PX4
+    return mavlink2.MAV_AUTOPILOT_GENERIC
 
 
 def _reject_arg(text: str) -> tuple[int, int]:
@@ -346,6 +361,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--home", help="LAT,LON,ALT_AMSL reported as item 0 on download (ArduPilot style)"
     )
+    ap.add_argument(
+        "--firmware",
+        choices=[f.value for f in Firmware],
+        help="follow this autopilot's mission rules (mission.firmware)",
+    )
     ap.add_argument("--duration", type=float, default=120.0, help="stop after this many seconds")
     args = ap.parse_args(argv)
     home = tuple(float(v) for v in args.home.split(",")) if args.home else None
@@ -359,6 +379,7 @@ def main(argv: list[str] | None = None) -> int:
         reject_commands=dict(args.reject_command),
         legacy_requests=args.legacy_requests,
         home=home,
+        firmware=Firmware(args.firmware) if args.firmware else None,
     )
     # A SIGTERM (how tests and supervisors stop us) ends the loop like Ctrl-C does.
     signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -25,6 +25,7 @@ from mission_testkit import (
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from mission.build import MissionOptions, build_mission
+from mission.firmware import ardupilot_readback
 from mission.geo import GeoReference
 from mission.link import MavLink
 from mission.mavlink_vehicle import DEFAULT_ORIGIN, MavlinkVehicle, connection_for_agent
@@ -38,6 +39,12 @@ GEO = GeoReference(*DEFAULT_ORIGIN)
 def _ignoring_current(m) -> list:
     """The items with ``current`` cleared: in a download it is the vehicle's current item."""
     return [it.with_seq(it.seq, current=0) for it in m.items]
+
+
+def _as_ardupilot_returns(m) -> list:
+    """What a download from serve (playing ArduPilot, home at the local origin) gives back
+    after uploading ``m``: its home as item 0, the rest as ArduPilot stores them."""
+    return list(ardupilot_readback(_ignoring_current(m), GEO.to_geodetic(0.0, 0.0, 0.0)))
 
 
 def _serve_for(client_port: int, *extra: str, duration: float = 60.0):
@@ -123,7 +130,12 @@ def test_mavproxy_wp_load_and_list_against_serve(tmp_path):
     assert "uploads=1" in summary
     listed = _wp_list_lines(text)
     assert len(listed) == len(m), text[-3000:]
-    for ours, row in zip(m.items, listed, strict=True):
+    # serve plays ArduPilot: its home comes back as item 0 and the items as ArduPilot
+    # stores them (NaN yaw as 0, frames without _INT), which MAVProxy prints unchanged.
+    home = GEO.to_geodetic(0.0, 0.0, 0.0)
+    expected = ardupilot_readback(m.items, home)
+    assert expected[5].param4 == 0.0 and math.isnan(m.items[5].param4)
+    for ours, row in zip(expected, listed, strict=True):
         command, frame, lat, lon, alt, p1, p2, p3, p4, cur, auto = row
         assert (command, frame, auto) == (ours.command, ours.frame, ours.autocontinue)
         # MAVProxy prints lat/lon with 10 decimals, alt with 6, params as Python floats
@@ -165,7 +177,7 @@ def test_serve_flies_an_uploaded_mission_in_auto(client):
         m = build_mission(WaypointPath(pts, 20.0), GEO, 80.0, MissionOptions())
         client.upload(m)
         back = client.download(home_item=True)
-        assert _ignoring_current(back) == _ignoring_current(m)
+        assert _ignoring_current(back) == _as_ardupilot_returns(m)
         v = client.connect()
         mav = client.link.mav
         client.link.send(
@@ -402,7 +414,7 @@ def test_upload_to_serve_through_a_lossy_reordering_relay():
             back = client.download(home_item=True)
         finally:
             summary = stop_process(serve)
-    assert _ignoring_current(back) == _ignoring_current(m)
+    assert _ignoring_current(back) == _as_ardupilot_returns(m)
     assert "uploads=1" in summary
     assert relay.stats["dropped"] > 20 and relay.stats["reordered"] > 5, relay.stats
 
@@ -429,7 +441,7 @@ def test_100k_random_and_mutated_frames_into_serve(client):
         m = hundred_item_mission(seed=9)
         client.upload(m)
         back = client.download(home_item=True)
-        assert _ignoring_current(back) == _ignoring_current(m)
+        assert _ignoring_current(back) == _as_ardupilot_returns(m)
     finally:
         summary = stop_process(serve)
     fields = dict(kv.split("=") for kv in summary.split()[1:])
