@@ -117,6 +117,7 @@ class JSBSimVehicle:
             loiter_radius=2.0 * r_min if loiter_radius is None else loiter_radius,
         )
         self.guidance = L1Guidance(self.params)
+        self._path_guidance = None  # the path guidance while hold() flies another
         self.altitude_command = self.altitude
         self.speed_command = self.speed
         self.record = record
@@ -199,7 +200,18 @@ class JSBSimVehicle:
         st = self._state
         here = np.array([st.x, st.y])
         pts = path.points
+        if self._path_guidance is not None:  # back from hold()
+            self.guidance, self._path_guidance = self._path_guidance, None
         self.guidance.set_path(legs_from(here, pts, self.params, self.speed))
+        self._has_path = True
+
+    def hold(self, guidance) -> None:
+        """Fly by ``guidance`` (an object with L1Guidance's ``command(position, velocity)``)
+        instead of a path, e.g. a constant bank for :mod:`aircraft.turning`; the next
+        :meth:`follow` goes back to the path guidance."""
+        if self._path_guidance is None:
+            self._path_guidance = self.guidance
+        self.guidance = guidance
         self._has_path = True
 
     def advance(self, dt: float) -> VehicleState:
@@ -324,6 +336,16 @@ class JSBSimVehicle:
     def airspeed(self) -> float:
         """True airspeed (m/s)."""
         return self._n["vt"].get_double_value() * FT
+
+    @property
+    def roll(self) -> float:
+        """Bank angle (rad, + right wing down)."""
+        return self._n["phi"].get_double_value()
+
+    @property
+    def load_factor(self) -> float:
+        """Normal load factor (g; 1 in level flight)."""
+        return abs(self._n["nz"].get_double_value())
 
     def log_array(self) -> np.ndarray:
         """:attr:`log` as an array, columns (t, x, y, h, vt, phi, theta, phi_c, course,

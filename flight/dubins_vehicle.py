@@ -2,6 +2,12 @@
 speed / r_c (so no turn tighter than the minimum radius r_c), flown along the planned
 waypoints by L1 guidance (:mod:`flight.guidance`). Implements :class:`ssm.vehicle.Vehicle`.
 
+Wind: with a steady ``wind`` (m/s, towards east, north) the vehicle flies at ``speed``
+through the air mass and the turn-rate bound holds in the air; the ground track is the
+air-relative one carried by the wind, so it crabs on a crosswind leg and its turns stretch
+downwind. Guidance sees the ground velocity (as an autopilot's GPS does) and the state
+reports the ground course and ground speed.
+
 Time: guidance runs at a fixed rate (default 50 Hz) on the vehicle's own clock, and its
 turn-rate demand is held until the next update (zero-order hold). Between updates the
 motion is an exact circular arc, so ``advance(dt)`` ends exactly at ``t + dt`` for any dt,
@@ -16,7 +22,7 @@ import math
 import numpy as np
 
 from flight.angles import wrap_to_pi
-from flight.guidance import GuidanceCommand, L1Guidance, L1Params, legs_from
+from flight.guidance import STANDARD_GRAVITY, GuidanceCommand, L1Guidance, L1Params, legs_from
 from flight.track import FlownTrack, TrackRecorder
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
 
@@ -61,12 +67,20 @@ class DubinsVehicle:
         loiter_direction: int = 1,
         record_track: bool = False,
         track_capacity: int = 180_000,
+        wind: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         _check_positive("vehicle speed", speed, "m/s")
         _check_positive("turn_radius", turn_radius, "m (the minimum turning radius r_c)")
         _check_positive("rate_hz", rate_hz, "Hz (guidance and integration rate)")
         self.speed = float(speed)
         self.turn_radius = float(turn_radius)
+        wx, wy = (float(w) for w in wind)
+        if not (math.isfinite(wx) and math.isfinite(wy)) or math.hypot(wx, wy) >= self.speed:
+            raise ValueError(
+                f"wind = {tuple(wind)!r} is not allowed; allowed: two finite numbers (m/s, "
+                f"east, north) slower than the airspeed {self.speed:g} m/s"
+            )
+        self.wind = (wx, wy)
         self.rate_hz = float(rate_hz)
         self._step = 1.0 / self.rate_hz
         step_length = self.speed * self._step
@@ -101,7 +115,21 @@ class DubinsVehicle:
 
     @property
     def state(self) -> VehicleState:
-        return VehicleState(self._x, self._y, self._heading, self.speed, self._time)
+        """Position, ground course and ground speed (the air heading without wind)."""
+        wx, wy = self.wind
+        if wx == 0.0 and wy == 0.0:
+            return VehicleState(self._x, self._y, self._heading, self.speed, self._time)
+        gx, gy = self._ground_velocity()
+        return VehicleState(self._x, self._y, math.atan2(gy, gx), math.hypot(gx, gy), self._time)
+
+    @property
+    def air_heading(self) -> float:
+        """Where the nose points (rad, CCW from east): the course through the air."""
+        return self._heading
+
+    def _ground_velocity(self) -> tuple[float, float]:
+        v, h = self.speed, self._heading
+        return v * math.cos(h) + self.wind[0], v * math.sin(h) + self.wind[1]
 
     def reset(self, x: float, y: float, heading: float) -> VehicleState:
         """Place the vehicle at (x, y) on course ``heading`` at time 0, with no path (it
@@ -109,7 +137,10 @@ class DubinsVehicle:
         for name, v in (("x", x), ("y", y), ("heading", heading)):
             if not math.isfinite(float(v)):
                 raise ValueError(f"reset {name} = {v!r} is not allowed; allowed: a finite number")
-        self._x, self._y, self._heading = float(x), float(y), wrap_to_pi(float(heading))
+        self._x, self._y = float(x), float(y)
+        # ``heading`` is the ground course asked for: the nose points into the wind by the
+        # crab angle that makes the ground track go that way
+        self._heading = wrap_to_pi(float(heading) - self._crab(float(heading)))
         self._time = 0.0
         self._next_update = 0  # index of the next guidance update, at _next_update * step
         self._rate: float | None = None  # held turn rate (rad/s); None = recompute now
@@ -185,6 +216,17 @@ class DubinsVehicle:
         return max(self.turn_radius, self.speed * self.speed / self.params.accel_limit)
 
     @property
+    def roll(self) -> float:
+        """Bank (rad, + right wing down) of a coordinated turn at the held turn rate."""
+        rate = self._rate or 0.0
+        return -math.atan(self.speed * rate / STANDARD_GRAVITY)
+
+    @property
+    def load_factor(self) -> float:
+        """Load factor (g) of that coordinated turn, 1 / cos(bank)."""
+        return 1.0 / math.cos(self.roll)
+
+    @property
     def turn_rate_limit(self) -> float:
         """Largest turn rate (rad/s): speed / effective turn radius."""
         return self._max_rate
@@ -211,8 +253,7 @@ class DubinsVehicle:
         cmd = None
         if self._has_path:
             v = self.speed
-            h = self._heading
-            cmd = self.guidance.command((self._x, self._y), (v * math.cos(h), v * math.sin(h)))
+            cmd = self.guidance.command((self._x, self._y), self._ground_velocity())
             rate = max(-self._max_rate, min(self._max_rate, cmd.lateral_accel / v))
             if cmd.mode != "loiter" and rate != 0.0:
                 # turn until the velocity points at the L1 reference point, then fly
@@ -235,6 +276,16 @@ class DubinsVehicle:
         """(x, y, heading, turn time left) after ``tau`` s of the held demand: an exact arc at
         the held rate for up to the turn time left, then straight."""
         x, y, h, turn_left = start
+        wx, wy = self.wind
+        if wx != 0.0 or wy != 0.0:  # the air-relative motion, carried by the wind
+            ax, ay, h, turn_left = self._propagate_air((0.0, 0.0, h, turn_left), tau)
+            return x + ax + wx * tau, y + ay + wy * tau, h, turn_left
+        return self._propagate_air(start, tau)
+
+    def _propagate_air(
+        self, start: tuple[float, float, float, float], tau: float
+    ) -> tuple[float, float, float, float]:
+        x, y, h, turn_left = start
         rate, v = self._rate, self.speed
         # branches instead of a loop over (arc, straight): this runs ~1.5 times per guidance
         # update, and the common case is a single arc or a single straight
@@ -247,6 +298,12 @@ class DubinsVehicle:
             x, y, h = _arc(x, y, h, rate, turn_left, v)
         rest = tau - max(turn_left, 0.0)
         return x + v * rest * math.cos(h), y + v * rest * math.sin(h), h, 0.0
+
+    def _crab(self, course: float) -> float:
+        """Angle from the nose to the ground course ``course`` in the wind (rad, + left)."""
+        wx, wy = self.wind
+        cross = -wx * math.sin(course) + wy * math.cos(course)  # wind across the course, + left
+        return math.asin(max(-1.0, min(1.0, cross / self.speed)))
 
     def _first_arrival(self, start: tuple[float, float, float, float], tau: float) -> float:
         """Earliest time in (0, tau] at which the active waypoint counts as reached (the

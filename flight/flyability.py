@@ -1,61 +1,49 @@
-"""Flyability of planned paths (issue 7, item 4; thesis section 4.5.3 and Fig. 4.20).
+"""Flyability of planned paths: re-fly a run's plans (or a plan file) on the aircraft that
+is to fly them and judge the result (thesis section 4.5.3 and Fig. 4.20; docs/flight.md).
 
-The planners plan with perfect agility (the kinematic vehicle of section 3.2.1). This
-module re-flies their plans on a vehicle with a minimum turning radius and reports what
-that costs: cross-track error, arrival lag per waypoint, planned vs achieved footprint
-coverage, missed monitoring visits, and a figure of planned vs flown track.
-
-Two inputs (see docs/flight.md):
+Two inputs:
 
 * a **run folder** of ``ssm run``: every ``replan`` event of ``events.jsonl`` gives each
-  agent's path at time ``t``; each path is flown from the re-flown vehicle's own state
-  until the next replan (the last one until the mission's end);
+  agent's path at time ``t``, flown until that agent's next replan (the last one until the
+  mission's end); the run's own ``scenario.json`` gives the grid, dT, speed and vehicle;
 * a **plan file** (JSON) ``{"speed": V, "paths": [[[x, y], ...], ...]}``: each path is flown
   from its first vertex to its end.
 
 "Planned" is the kinematic vehicle on the same windows (what the planner assumed); "flown"
-is the Dubins vehicle. Footprint coverage uses the cell under the position every dT, as
-the closed loop senses (DESIGN.md "Planning-side decisions").
+is the vehicle of a :class:`flight.refly.FlyVehicle` (the run's own by default, chosen by the
+composition root). The metrics are :mod:`flight.flyability_metrics`', the verdict
+:mod:`flight.verdict`'s.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from flight.dubins_vehicle import DubinsVehicle
+from flight.flyability_metrics import Tolerances, agent_metrics, default_reach
+from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_windows
+from flight.verdict import Thresholds, Verdict, judge_agent
 from ssm.grid import Grid
 from ssm.validation import ConfigError
-from ssm.vehicle import KinematicVehicle, WaypointPath
+from ssm.vehicle import VehicleFault
 
-# Thesis chapter 4 defaults (section 4.5.1), used when neither the run's scenario nor the
-# plan file says otherwise: 100 m x 100 m, 4 m cells, 5 x 5 footprint, dT = 0.2 s.
+# Thesis chapter 4 defaults (section 4.5.1), used for plan files that give no arena:
+# 100 m x 100 m, 4 m cells, 5 x 5 footprint, dT = 0.2 s.
 DEFAULT_ARENA = {"length": 100.0, "width": 100.0, "cell_size": 4.0, "footprint": 5}
 DEFAULT_DT = 0.2
-
-
-@dataclass
-class Window:
-    """One agent's plan flown over [t0, t1): ``points`` (k, 2) as planned; ``monitor_cells``
-    the cells x_hat of the targets the plan revisits (run folders only)."""
-
-    agent: int
-    t0: float
-    t1: float
-    points: np.ndarray
-    monitor_cells: list[int] = field(default_factory=list)
-    prob_map: np.ndarray | None = None  # P_u the plan was made with (run's beliefs.npz)
+MAX_SAMPLE_DT = 0.05  # s: the flown track is sampled at least this finely
 
 
 @dataclass
 class FlyInput:
     """What to fly: windows per agent, the vehicle speed, the grid and dT, and where they
-    came from (``source`` describes the grid's origin for the report)."""
+    came from (``grid_source``); ``scenario`` is the run's (None for a plan file)."""
 
     kind: str  # "run" or "plan"
     path: Path
@@ -67,6 +55,7 @@ class FlyInput:
     n_agents: int
     initial_headings: list[float | None]
     prob_map: np.ndarray | None = None
+    scenario: Any = None
 
 
 # ----------------------------------------------------------------------------- loading
@@ -114,22 +103,14 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
         raise ConfigError(f"'{folder}' has no replan events with paths in events.jsonl; "
                           f"{expected}")
     summary = _read_json(folder / "summary.json")
-    # the grid, speed and dT: the scenario given, else the one the run recorded, else the
-    # thesis defaults (and the report says which)
-    sc = None
-    src = scenario or summary.get("source")
-    if src and Path(src).is_file():
-        from ssm.scenario import load_scenario
+    # the grid, speed, dT and vehicle: the scenario given, else the run's own copy, else
+    # the file its summary names; never silently the thesis defaults
+    from ssm.run_folder import run_scenario
 
-        sc = load_scenario(src)
-    if sc is not None:
-        a = sc.arena
-        grid = Grid(a.nx, a.ny, a.cell_size, sc.sensor.k)
-        speed, dt, grid_source = sc.agents.speed, sc.time.dt, f"scenario {src}"
-    else:
-        grid = _grid_from_arena(DEFAULT_ARENA, str(folder))
-        speed, dt = _speed_from_trace(folder), DEFAULT_DT
-        grid_source = "thesis chapter-4 defaults (scenario file not found)"
+    sc = run_scenario(folder, scenario)
+    a = sc.arena
+    grid = Grid(a.nx, a.ny, a.cell_size, sc.sensor.k)
+    speed, dt, grid_source = sc.agents.speed, sc.time.dt, f"scenario {sc.source}"
     end = float(summary.get("sim_time_s") or replans[-1]["t"] + 10.0)
     n_agents = len(replans[0]["paths"])
     x_hat: dict[int, int] = {}  # target -> cell of its last (re)detection, as the loop does
@@ -168,7 +149,8 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
             for w in windows:
                 w.prob_map = p_b[int(np.argmin(np.abs(t_b - w.t0)))].astype(float)
     headings = _initial_headings(folder, n_agents)
-    return FlyInput("run", folder, speed, dt, grid, grid_source, windows, n_agents, headings)
+    return FlyInput("run", folder, speed, dt, grid, grid_source, windows, n_agents, headings,
+                    scenario=sc)
 
 
 def _load_plan(path: Path, expected: str) -> FlyInput:
@@ -239,242 +221,124 @@ def _initial_headings(folder: Path, n_agents: int) -> list[float | None]:
     return out
 
 
-def _speed_from_trace(folder: Path) -> float:
-    """The planned speed when no scenario is at hand: the largest step in trace.csv / dT."""
-    trace = folder / "trace.csv"
-    if trace.is_file():
-        data = np.genfromtxt(trace, delimiter=",", names=True, max_rows=500)
-        if "agent0_x" in (data.dtype.names or ()) and len(data) > 2:
-            step = np.hypot(np.diff(data["agent0_x"]), np.diff(data["agent0_y"]))
-            dt = float(np.median(np.diff(data["t"])))
-            if dt > 0 and step.max() > 0:
-                return float(np.round(step.max() / dt, 6))
-    raise ConfigError(f"'{folder}': no scenario file to read the speed from and no usable "
-                      "trace.csv; pass --scenario FILE")
+# ----------------------------------------------------------------------------- assessing
 
 
-# ----------------------------------------------------------------------------- flying
+def sampling(inp: FlyInput) -> tuple[float, int]:
+    """The flown track's sample period and how many samples make one dT (coverage is
+    sensed every dT, as the closed loop senses)."""
+    n = max(1, math.ceil(inp.dt / MAX_SAMPLE_DT - 1e-9))
+    return inp.dt / n, n
 
 
-@dataclass
-class AgentFlight:
-    """Planned (kinematic) and flown (Dubins) positions every dT, the flown track at the
-    guidance rate, and per-window bookkeeping."""
+def assess(
+    inp: FlyInput,
+    vehicle: FlyVehicle,
+    tolerances: Tolerances | None = None,
+    thresholds: Thresholds | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    """The flyability report (a JSON-able dict; the tracks under ``"_tracks"``).
 
-    planned: np.ndarray  # (n, 2) every dT
-    flown: np.ndarray  # (n, 2) every dT
-    times: np.ndarray  # (n,)
-    track_t: np.ndarray
-    track_xy: np.ndarray  # (N, 2) at the guidance rate
-    track_window: np.ndarray  # (N,) window index of each sample
-    track_loiter: np.ndarray  # (N,) True where the vehicle orbits the plan's end
-    windows: list[Window]
-
-
-def fly_agent(inp: FlyInput, agent: int, r_c: float, rate_hz: float) -> AgentFlight:
-    """Fly one agent's windows on a DubinsVehicle and on the kinematic vehicle."""
-    wins = [w for w in inp.windows if w.agent == agent]
-    first = wins[0].points
-    h0 = inp.initial_headings[agent] if agent < len(inp.initial_headings) else None
-    if h0 is None:
-        d = first[1] - first[0]
-        h0 = math.atan2(d[1], d[0])
-    dub = DubinsVehicle(inp.speed, r_c, rate_hz, record_track=True,
-                        track_capacity=max(1000, int((wins[-1].t1 + 1) * rate_hz * 2)))
-    kin = KinematicVehicle(inp.speed)
-    for v in (dub, kin):
-        v.reset(float(first[0, 0]), float(first[0, 1]), float(h0))
-    planned, flown, times = [first[0].copy()], [first[0].copy()], [wins[0].t0]
-    t, bounds, legs = wins[0].t0, [], []
-    for w in wins:
-        path = WaypointPath(w.points, inp.speed)
-        dub.follow(path)
-        kin.follow(path)
-        legs.append(len(dub.guidance.points) - 1)  # legs as flown (plan start prepended)
-        n = max(0, round((w.t1 - t) / inp.dt))
-        for _ in range(n):
-            a, b = kin.advance(inp.dt), dub.advance(inp.dt)
-            t += inp.dt
-            planned.append((a.x, a.y))
-            flown.append((b.x, b.y))
-            times.append(t)
-        bounds.append(dub.state.time)
-    tr = dub.track
-    tt = tr.time + wins[0].t0
-    # which window each guidance sample belongs to (samples at a boundary start the next)
-    win_idx = np.searchsorted(np.array(bounds) + wins[0].t0, tt, side="right")
-    win_idx = np.minimum(win_idx, len(wins) - 1)
-    # samples orbiting the plan's last waypoint (the plan ran out before the next replan)
-    loiter = tr.active_segment >= np.array(legs)[win_idx]
-    return AgentFlight(np.array(planned), np.array(flown), np.array(times), tt,
-                       tr.positions, win_idx, loiter, wins)
-
-
-def _dist_to_polyline(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Distance from each point of p (n, 2) to the polyline pts (k, 2)."""
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    L2 = np.einsum("ij,ij->i", ab, ab)
-    rel = p[:, None, :] - a[None, :, :]
-    u = np.where(L2 > 0, np.einsum("nij,ij->ni", rel, ab) / np.where(L2 > 0, L2, 1), 0.0)
-    u = np.clip(u, 0.0, 1.0)
-    closest = a[None] + u[..., None] * ab[None]
-    return np.hypot(*(p[:, None, :] - closest).transpose(2, 0, 1)).min(axis=1)
-
-
-def _covered(grid: Grid, xy: np.ndarray) -> set[int]:
-    cells = np.unique(grid.cells_at(xy))
-    return {int(c) for c in grid.footprint_union(cells)} if len(cells) else set()
-
-
-def assess(inp: FlyInput, r_c: float = 5.0, rate_hz: float = 50.0) -> dict[str, Any]:
-    """The flyability report (a JSON-able dict) and, under ``"_flights"``, the flights."""
-    try:
-        probe = DubinsVehicle(inp.speed, r_c, rate_hz)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    reach = probe.params.acceptance_radius + inp.speed / rate_hz
-    agents, flights = [], []
+    Each agent's plans are flown on a fresh ``vehicle.make()``; a vehicle fault ends that
+    agent's flight, is reported, and makes it NOT FLYABLE.
+    """
+    tol = tolerances or Tolerances(reach_m=default_reach(inp.grid))
+    th = thresholds or Thresholds()
+    dt, every = sampling(inp)
+    agents, tracks = [], []
     for a in range(inp.n_agents):
-        fl = fly_agent(inp, a, r_c, rate_hz)
-        flights.append(fl)
-        # cross-track: distance of each guidance sample to the polyline of its own plan,
-        # with the vehicle's position at the plan's start prepended (the leg it flew first)
-        xt = []
-        lags, unreached = [], 0
-        for k, w in enumerate(fl.windows):
-            sel = fl.track_window == k
-            if not sel.any():
-                continue
-            xy, ts = fl.track_xy[sel], fl.track_t[sel]
-            poly = np.vstack([xy[:1], w.points]) if math.hypot(*(xy[0] - w.points[0])) > 1e-9 \
-                else w.points
-            # cross-track while following the path; the orbit after its end is reported
-            # as loiter time instead (the kinematic vehicle would hover there)
-            follow = ~fl.track_loiter[sel]
-            if follow.any():
-                xt.append(_dist_to_polyline(xy[follow], poly))
-            # arrival lag: planned arrival at each vertex inside the window vs the first time
-            # the flown track comes within `reach` of it (after the previous arrival)
-            cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(poly, axis=0).T))))
-            t_from = ts[0]
-            for j in range(1, len(poly)):
-                planned_t = ts[0] + cum[j] / inp.speed
-                if planned_t > w.t1 + 1e-9 and inp.kind == "run":
-                    break  # replanned before the planner expected to get there
-                d = np.hypot(*(xy - poly[j]).T)
-                ok = np.flatnonzero((d <= reach) & (ts >= t_from - 1e-9))
-                if len(ok) == 0:
-                    unreached += 1
-                    break
-                # the closest approach within that first pass through the reach circle
-                i = int(ok[0])
-                while i + 1 < len(d) and d[i + 1] <= d[i]:
-                    i += 1
-                lags.append(float(ts[i] - planned_t))
-                t_from = ts[i]
-        xt_all = np.concatenate(xt) if xt else np.zeros(1)
-        # coverage per plan: the cells its window's planned footprints cover, and how many
-        # of them the flown footprints cover in the same window (a cell covered later, under
-        # another plan, is not what this plan promised); plus the mission-wide union
-        planned_visits = missed = n_plan = n_both = 0
-        m_plan = m_both = 0.0
-        has_mass = inp.prob_map is not None or any(w.prob_map is not None for w in fl.windows)
-        for w in fl.windows:
-            pm = w.prob_map if w.prob_map is not None else inp.prob_map
-            sel = (fl.times > w.t0 - 1e-9) & (fl.times <= w.t1 + 1e-9)
-            p_cov, f_cov = _covered(inp.grid, fl.planned[sel]), _covered(inp.grid, fl.flown[sel])
-            both = p_cov & f_cov
-            n_plan, n_both = n_plan + len(p_cov), n_both + len(both)
-            if pm is not None:
-                m_plan += float(pm[list(p_cov)].sum()) if p_cov else 0.0
-                m_both += float(pm[list(both)].sum()) if both else 0.0
-            # monitoring visits: planned = a monitored target's cell x_hat is under the
-            # planned footprint within the window; missed = not under the flown one in it
-            for c in set(w.monitor_cells):
-                if c in p_cov:
-                    planned_visits += 1
-                    missed += c not in f_cov
-        union_p, union_f = _covered(inp.grid, fl.planned), _covered(inp.grid, fl.flown)
-        cov = {
-            "planned_cells": n_plan,
-            "planned_cells_covered": n_both,
-            "fraction": n_both / n_plan if n_plan else 1.0,
-            "mission_planned_cells": len(union_p),
-            "mission_flown_cells": len(union_f),
-            "mission_fraction": len(union_p & union_f) / len(union_p) if union_p else 1.0,
-        }
-        if has_mass:
-            cov.update(planned_mass=m_plan, planned_mass_covered=m_both,
-                       mass_fraction=m_both / m_plan if m_plan > 0 else 1.0)
-        lag = np.array(lags) if lags else np.zeros(0)
-        loiter_s = float(fl.track_loiter.sum()) / rate_hz
-        agents.append({
-            "agent": a,
-            "plans": len(fl.windows),
-            "cross_track_error_m": {"rms": float(np.sqrt(np.mean(xt_all**2))),
-                                    "max": float(xt_all.max())},
-            "arrival_lag_s": {
-                "waypoints": len(lag),
-                "mean": float(lag.mean()) if len(lag) else None,
-                "median": float(np.median(lag)) if len(lag) else None,
-                "max": float(lag.max()) if len(lag) else None,
-                "per_waypoint": [round(v, 4) for v in lag.tolist()],
-                "not_reached": unreached,
-            },
-            "coverage": cov,
-            "monitoring_visits": {"planned": planned_visits, "missed": missed},
-            "loiter_time_s": loiter_s,
-        })
-    mass_recorded = inp.prob_map is not None or any(
-        w.prob_map is not None for w in inp.windows)
-    report = {
+        wins = [w for w in inp.windows if w.agent == a]
+        planned = fly_planned(wins, inp.speed, dt)
+        fault = None
+        h0 = inp.initial_headings[a] if a < len(inp.initial_headings) else None
+        try:
+            flown = fly_windows(wins, vehicle.make(a), inp.speed, dt, h0, progress)
+        except VehicleFault as exc:
+            fault = f"{exc.kind}: {exc}"
+            flown = Samples(planned.t[:1], planned.xy[:1], planned.window[:1],
+                            np.zeros(1), np.ones(1))  # fmt: skip
+        m = agent_metrics(wins, planned, flown, inp.grid, inp.speed, tol, every,
+                          run=inp.kind == "run")  # fmt: skip
+        verdict, reasons = judge_agent(m, inp.grid.h, vehicle.bank_limit_deg, th)
+        if fault is not None:
+            verdict, reasons = Verdict.NOT_FLYABLE, [f"vehicle fault {fault}", *reasons]
+        agents.append({"agent": a, **m, "fault": fault, "verdict": verdict.label,
+                       "reasons": reasons})
+        tracks.append((planned, flown))
+    worst = max((Verdict[ag["verdict"].replace(" ", "_")] for ag in agents),
+                default=Verdict.FLYABLE)
+    mass = any(w.prob_map is not None for w in inp.windows)
+    return {
         "input": str(inp.path),
         "kind": inp.kind,
-        "vehicle": {"kind": "dubins", "r_c_m": r_c, "speed_mps": inp.speed,
-                    "rate_hz": rate_hz, "effective_turn_radius_m": probe.effective_turn_radius,
-                    "acceptance_radius_m": probe.params.acceptance_radius},
+        "verdict": worst.label,
+        "vehicle": vehicle.describe(),
         "grid": {"nx": inp.grid.nx, "ny": inp.grid.ny, "cell_size_m": inp.grid.h,
                  "footprint": inp.grid.footprint_side, "dt_s": inp.dt,
                  "source": inp.grid_source},
-        "coverage_measure": "cells and probability mass" if mass_recorded
+        "tolerances": {"reach_m": tol.reach_m, "visit_tolerance_s": tol.visit_tolerance_s,
+                       "sample_dt_s": dt},
+        "thresholds": {"coverage": list(th.coverage),
+                       "monitoring_missed": list(th.monitoring_missed),
+                       "cross_track_cells": list(th.cross_track_cells),
+                       "outside_arena": list(th.outside_arena),
+                       "bank_margin_deg": th.bank_margin_deg},
+        "coverage_measure": "cells and probability mass" if mass
         else ("cells (the run folder has no beliefs.npz)" if inp.kind == "run"
               else "cells (the plan file has no prob_map)"),
-        "reach_radius_m": reach,
         "agents": agents,
-        "_flights": flights,
-    }
-    return report
+        "_tracks": tracks,
+    }  # fmt: skip
 
 
 def plot_report(report: dict[str, Any], inp: FlyInput, png: Path) -> Path:
-    """Planned (kinematic, solid) vs flown (Dubins, dashed) track, like Fig. 4.20."""
+    """Planned (thin, solid) vs flown (thick, coloured by time) per agent, with the arena
+    boundary and every excursion outside it in view (like Fig. 4.20)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for fl, ag in zip(report["_flights"], report["agents"], strict=True):
-        c = colours[ag["agent"] % len(colours)]
-        ax.plot(*fl.planned.T, "-", color=c, lw=1.4, label=f"agent {ag['agent']} planned")
-        ax.plot(*fl.track_xy.T, "--", color=c, lw=1.0, alpha=0.8,
-                label=f"agent {ag['agent']} flown (r_c = {report['vehicle']['r_c_m']:g} m)")
+    fig, ax = plt.subplots(figsize=(6.8, 6.4))
     g = inp.grid
-    ax.set_xlim(0, g.length)
-    ax.set_ylim(0, g.width)
+    ax.add_patch(plt.Rectangle((0, 0), g.length, g.width, fill=False, lw=1.2, ec="0.2",
+                               ls="-", label="arena"))  # fmt: skip
+    t_max = max(float(fl.t[-1]) for _, fl in report["_tracks"]) or 1.0
+    xs, ys = [0.0, g.length], [0.0, g.width]
+    markers = "osD^v<>"
+    lc = None
+    for (pl, fl), ag in zip(report["_tracks"], report["agents"], strict=True):
+        a = ag["agent"]
+        ax.plot(*pl.xy.T, "-", color="0.45", lw=0.8,
+                label="planned (kinematic)" if a == 0 else None)  # fmt: skip
+        seg = np.stack([fl.xy[:-1], fl.xy[1:]], axis=1)
+        lc = LineCollection(seg, cmap="viridis", norm=plt.Normalize(0.0, t_max), lw=1.8)
+        lc.set_array(fl.t[:-1])
+        ax.add_collection(lc)
+        ax.plot(*fl.xy[0], markers[a % len(markers)], color="k", ms=5,
+                label=f"agent {a} start ({ag['verdict']})")  # fmt: skip
+        xs += [float(fl.xy[:, 0].min()), float(fl.xy[:, 0].max())]
+        ys += [float(fl.xy[:, 1].min()), float(fl.xy[:, 1].max())]
+    if lc is not None:
+        fig.colorbar(lc, ax=ax, shrink=0.8, label="flown track: time (s)")
+    pad = 0.03 * max(g.length, g.width)
+    ax.set_xlim(min(xs) - pad, max(xs) + pad)
+    ax.set_ylim(min(ys) - pad, max(ys) + pad)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m, east)")
     ax.set_ylabel("y (m, north)")
-    ax.set_title("planned (solid) vs flown (dashed) track")
-    ax.legend(loc="upper right", fontsize="small")
+    v = report["vehicle"]
+    ax.set_title(f"{v['vehicle']}, r_c {v['turn_radius_m']:.1f} m, {v['speed_mps']:g} m/s: "
+                 f"{report['verdict']}", fontsize="medium")  # fmt: skip
+    ax.legend(loc="upper left", fontsize="small", framealpha=0.85)
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=120)
     plt.close(fig)
     return png
 
 
 def public(report: dict[str, Any]) -> dict[str, Any]:
-    """The report without the in-memory flights (what flyability.json holds)."""
+    """The report without the in-memory tracks (what flyability.json holds)."""
     return {k: v for k, v in report.items() if not k.startswith("_")}

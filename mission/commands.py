@@ -40,12 +40,16 @@ from mission.qgc_plan import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4, wri
 from mission.wpl import write_wpl
 from ssm.vehicle import WaypointPath
 
-EXIT_OK, EXIT_USAGE = 0, 2
+EXIT_OK, EXIT_USAGE, EXIT_NOT_FLYABLE = 0, 2, 3
 SUFFIX = {"wpl": ".waypoints", "plan": ".plan", "geojson": ".geojson"}
 
 
 class ExportError(ValueError):
     """Bad input to ``ssm export``; the message is one line."""
+
+
+class NotFlyable(RuntimeError):
+    """``ssm export --strict`` found the route not flyable; nothing was written."""
 
 
 # ------------------------------------------------------------------------------ export
@@ -99,22 +103,36 @@ def add_export_parser(sub) -> argparse.ArgumentParser:
         default="ardupilot",
         help="the .plan's firmwareType (default ardupilot)",
     )
-    p.set_defaults(func=run_export)
+    p.add_argument("--vehicle", metavar="dubins|jsbsim:MODEL",
+                   help="aircraft the route is checked on (default: the run's, as ssm fly)")
+    p.add_argument("--r-c", dest="r_c", type=float, metavar="M",
+                   help="its turning radius, m (default: as ssm fly chooses it)")
+    p.add_argument("--strict", action="store_true",
+                   help=f"write nothing and exit {EXIT_NOT_FLYABLE} if a flyability check fails")
+    p.set_defaults(func=run_export, resolve_vehicle=None)
     return p
 
 
 def run_export(args: argparse.Namespace) -> int:
     """``ssm export``: 0 on success, 2 with a one-line message on bad input."""
+    notes: list[str] = []
     try:
-        out = export(args)
+        out = export(args, notes)
+    except NotFlyable as e:
+        print(f"ssm export: not flyable, nothing written: {e}", file=sys.stderr)
+        return EXIT_NOT_FLYABLE
     except (ExportError, ValueError, OSError) as e:
         print(f"ssm export: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    for line in notes:  # only once the mission is written: bad input stays one line
+        print(f"ssm export: {line}", file=sys.stderr)
     print(out)
     return EXIT_OK
 
 
-def export(args: argparse.Namespace) -> Path:
+def export(args: argparse.Namespace, notes: list[str] | None = None) -> Path:
+    """Write the mission file; warnings and notes for the user are appended to ``notes``."""
+    notes = [] if notes is None else notes
     src: Path = args.source
     plans, meta = load_plans(src)
     if not plans:
@@ -127,6 +145,12 @@ def export(args: argparse.Namespace) -> Path:
     if speed is None:
         raise ExportError(f"{src}: no speed known (no scenario found); give --speed M/S")
     geo = georeference(args, scenario)
+    placed = scenario is not None and "origin_lat" in json.loads(scenario.document or "{}").get(
+        "arena", {})
+    if not args.origin and not placed:
+        notes.append(f"note: neither --origin nor the scenario's arena.origin_lat/origin_lon "
+                     f"place the arena; it is at ArduPilot SITL's default home "
+                     f"{DEFAULT_ORIGIN[0]}, {DEFAULT_ORIGIN[1]}")
     if args.replan is not None:
         k = args.replan
         if not -len(plans) <= k < len(plans):
@@ -139,6 +163,10 @@ def export(args: argparse.Namespace) -> Path:
     agent_plans = [np.asarray(p["paths"][args.agent], dtype=float) for p in chosen]
     route = agent_plans[0] if len(chosen) == 1 else flown_route(chosen, args.agent, speed)
     out = args.out or _default_out(src, args)
+    problems = route_problems(args, scenario, route, speed, meta.get("arena"))
+    notes.extend(f"warning: {why}" for why in problems)
+    if problems and args.strict:
+        raise NotFlyable(problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
     if args.format == "geojson":
         size = meta.get("arena")
         if size is None:
@@ -176,6 +204,46 @@ def export(args: argparse.Namespace) -> Path:
     return write_plan(mission, out, firmware_type=firmware)
 
 
+def route_problems(args, scenario, route: np.ndarray, speed: float,
+                   arena: tuple[float, float] | None) -> list[str]:
+    """What keeps ``route`` from being flown by the run's aircraft (or ``--vehicle``): legs
+    shorter than its turns need, an acceptance radius below its turning radius, and time
+    outside the arena when it flies the route (one line each)."""
+    from flight.refly import Window, fly_windows
+    from flight.route_check import short_legs
+
+    resolve = args.resolve_vehicle  # ssm.build.fly_vehicle, set by the CLI
+    if resolve is None or len(route) < 2:
+        return []
+    try:
+        fv = resolve(scenario, speed, args.vehicle, args.r_c, None, None)
+    except ValueError as e:  # ConfigError is a ValueError: bad --vehicle / --r-c
+        raise ExportError(str(e)) from None
+    r = fv.turn_radius_m
+    who = f"{fv.label} (r_c {r:.1f} m: {fv.sources['turn_radius_m']})"
+    out = []
+    slack = 0.5 * scenario.arena.cell_size if scenario is not None else 0.0
+    short = short_legs(route, r, slack)
+    if short:
+        out.append(f"{len(short)} of {len(route) - 1} legs are shorter than the turns of {who} "
+                   "need; they will be flown late, wide or not at all")
+    if args.acceptance_radius < 0.5 * r:
+        out.append(f"--acceptance-radius {args.acceptance_radius:g} m is below half the "
+                   f"turning radius of {who}: the aircraft overshoots each waypoint and "
+                   "circles back; about r_c is usual")
+    if arena is not None:
+        length = float(np.hypot(*np.diff(route, axis=0).T).sum())
+        flown = fly_windows([Window(0, 0.0, length / speed, route)], fv.make(0), speed, 0.1)
+        x, y = flown.xy[:, 0], flown.xy[:, 1]
+        dx = np.maximum(np.maximum(-x, x - arena[0]), 0.0)
+        dy = np.maximum(np.maximum(-y, y - arena[1]), 0.0)
+        away = np.hypot(dx, dy)
+        if (away > 0).mean() > 0.05:
+            out.append(f"flown by {who} the route is outside the arena "
+                       f"{100 * (away > 0).mean():.0f} % of the time (up to {away.max():.0f} m)")
+    return out
+
+
 def _default_out(src: Path, args) -> Path:
     base = src / "mission" if src.is_dir() else src.with_suffix("")
     tag = f"-agent{args.agent}" + ("" if args.replan is None else f"-replan{args.replan}")
@@ -200,10 +268,15 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
                 raise ExportError(f"{events}:{n}: not JSON ({e.msg})") from None
             if ev.get("event") == "replan" and "paths" in ev:
                 plans.append(_check_plan(ev, f"{events}:{n}"))
-        summary = src / "summary.json"
-        if summary.is_file():
-            s = json.loads(summary.read_text(encoding="utf-8"))
-            meta.update(_scenario_meta(s.get("source"), s))
+        from ssm.run_folder import run_scenario
+        from ssm.validation import ConfigError
+
+        try:
+            sc = run_scenario(src)
+        except ConfigError:
+            sc = None  # --speed and --origin can stand in; the export says what it lacks
+        if sc is not None:
+            meta.update(scenario=sc, speed=sc.agents.speed, arena=(sc.arena.length, sc.arena.width))
     elif src.is_file():
         try:
             doc = json.loads(src.read_text(encoding="utf-8"))
@@ -272,7 +345,8 @@ def footprint_square(scenario, x: float, y: float) -> list[tuple[float, float]]:
 
 
 def georeference(args: argparse.Namespace, scenario) -> GeoReference:
-    """The arena's georeference: options over the scenario over the default."""
+    """The arena's georeference: options over the scenario over the default (export notes
+    when it fell back to the default: a mission silently placed there is misplaced)."""
     d = list(DEFAULT_ORIGIN)
     if scenario is not None:
         a = scenario.arena

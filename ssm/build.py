@@ -38,7 +38,7 @@ def make_vehicles(scenario: Scenario) -> list[Vehicle]:
     if a.vehicle_kind == "dubins":
         from flight.dubins_vehicle import DubinsVehicle
 
-        return [DubinsVehicle(a.speed, a.turn_radius) for _ in range(a.count)]
+        return [DubinsVehicle(a.speed, a.turn_radius, wind=a.wind) for _ in range(a.count)]
     if a.vehicle_kind == "jsbsim":
         return _jsbsim_vehicles(scenario)
     if a.vehicle_kind == "mavlink":
@@ -61,3 +61,184 @@ def _jsbsim_vehicles(scenario: Scenario) -> list[Vehicle]:
     except TrimError as exc:
         raise ConfigError(f"agents.speed = {a.speed} with agents.vehicle = '{a.vehicle}': "
                           f"{exc}") from None
+
+
+DEFAULT_BANK_LIMIT_DEG = 45.0  # a fixed wing's bank limit when no aircraft names one
+
+
+def fly_vehicle(
+    scenario: Scenario | None,
+    speed: float,
+    vehicle: str | None = None,
+    turn_radius: float | None = None,
+    bank_limit_deg: float | None = None,
+    wind: tuple[float, float] | None = None,
+):
+    """The vehicle ``ssm fly`` re-flies a run's plans on (a :class:`flight.refly.FlyVehicle`).
+
+    By default the run's own: ``dubins`` with its ``turn_radius``, ``jsbsim:MODEL`` with
+    its designed autopilot (wind and turbulence as in the run). A run on the kinematic
+    vehicle (or an autopilot over MAVLink, or a plan file) is re-flown on a Dubins vehicle
+    whose radius comes from ``speed`` and the bank limit (default 45 deg). ``vehicle``,
+    ``turn_radius`` and ``bank_limit_deg`` override; a Dubins re-fly of a JSBSim run takes
+    the aircraft's measured steady-turn radius and its bank limit. ``wind`` (m/s, east,
+    north) defaults to the run's. The report says where each number came from.
+    """
+    import math
+
+    from flight.guidance import STANDARD_GRAVITY
+    from flight.refly import FlyVehicle
+
+    run_kind = scenario.agents.vehicle_kind if scenario is not None else "plan"
+    run_vehicle = scenario.agents.vehicle if scenario is not None else "plan file"
+    label = vehicle or (run_vehicle if run_kind in ("dubins", "jsbsim") else "dubins")
+    kind, _, arg = label.partition(":")
+    sources = {"vehicle": "--vehicle" if vehicle else (
+        f"the run's agents.vehicle = '{run_vehicle}'" if label == run_vehicle else
+        f"default for a run on '{run_vehicle}' (no turning limit of its own)")}
+    aircraft = arg if kind == "jsbsim" else (
+        scenario.agents.vehicle_arg if run_kind == "jsbsim" and scenario is not None else "")
+    if kind not in ("dubins", "jsbsim") or (kind == "dubins" and arg):
+        raise ConfigError(f"--vehicle {label!r} is not allowed; allowed: 'dubins' or "
+                          "'jsbsim:MODEL'")
+    spec = None
+    if aircraft:
+        from aircraft.models import available_models, get_spec
+
+        if aircraft not in available_models():
+            raise ConfigError(f"--vehicle 'jsbsim:{aircraft}' names no aircraft model; "
+                              "available: " + ", ".join(f"jsbsim:{m}" for m in available_models()))
+        spec = get_spec(aircraft)
+    if bank_limit_deg is not None:
+        bank, sources["bank_limit_deg"] = bank_limit_deg, "--bank-limit"
+    elif spec is not None:
+        bank = math.degrees(spec.bank_limit)
+        sources["bank_limit_deg"] = f"aircraft/specs.toml [{aircraft}] bank_limit_deg"
+    else:
+        bank, sources["bank_limit_deg"] = DEFAULT_BANK_LIMIT_DEG, "default for a fixed wing"
+    if not 0.0 < bank < 90.0:
+        raise ConfigError(f"--bank-limit = {bank:g} is not allowed; allowed: (0, 90) deg")
+    if wind is not None:
+        sources["wind_mps"] = "--wind"
+    elif scenario is not None:
+        wind, sources["wind_mps"] = scenario.agents.wind, "the run's agents.wind"
+    else:
+        wind, sources["wind_mps"] = (0.0, 0.0), "still air"
+    wind = (float(wind[0]), float(wind[1]))
+    if not math.hypot(*wind) < speed:
+        raise ConfigError(f"--wind = {wind[0]:g},{wind[1]:g} ({math.hypot(*wind):.3g} m/s) is "
+                          f"not allowed; allowed: slower than the airspeed {speed:g} m/s")
+
+    if kind == "jsbsim":
+        from aircraft.jsbsim_vehicle import JSBSimVehicle
+        from aircraft.trim import TrimError
+        from aircraft.turning import measured_turn_radius
+
+        turb, seed = ((scenario.agents.turbulence, scenario.seed)
+                      if scenario is not None and run_kind == "jsbsim" else ("none", 0))
+        try:
+            r_c = measured_turn_radius(aircraft, speed)
+            JSBSimVehicle(aircraft, speed)  # fail here, on bad input, not mid-report
+        except TrimError as exc:
+            raise ConfigError(f"jsbsim:{aircraft} at {speed:g} m/s: {exc}") from None
+        sources["turn_radius_m"] = f"measured steady turn of jsbsim:{aircraft} at {speed:g} m/s"
+
+        def make(agent: int = 0):  # the run's seeds: agent i's turbulence is seed * 1000 + i
+            return JSBSimVehicle(aircraft, speed, wind=wind, turbulence=turb,
+                                 seed=seed * 1000 + agent)
+
+        probe = make()
+        return FlyVehicle(label, speed, r_c, bank, make, sources,
+                          probe.params.acceptance_radius, wind)
+
+    from flight.dubins_vehicle import DubinsVehicle
+
+    if turn_radius is not None:
+        r_c, sources["turn_radius_m"] = turn_radius, "--r-c"
+    elif run_kind == "dubins" and scenario is not None:
+        r_c, sources["turn_radius_m"] = scenario.agents.turn_radius, "the run's agents.turn_radius"
+    elif aircraft:
+        from aircraft.trim import TrimError
+        from aircraft.turning import measured_turn_radius
+
+        try:
+            r_c = measured_turn_radius(aircraft, speed)
+        except TrimError as exc:
+            raise ConfigError(f"jsbsim:{aircraft} at {speed:g} m/s: {exc}") from None
+        sources["turn_radius_m"] = f"measured steady turn of jsbsim:{aircraft} at {speed:g} m/s"
+    else:
+        r_c = speed * speed / (STANDARD_GRAVITY * math.tan(math.radians(bank)))
+        sources["turn_radius_m"] = f"V^2 / (g tan bank) at {speed:g} m/s and {bank:g} deg"
+    if not (math.isfinite(r_c) and r_c > 0):
+        raise ConfigError(f"--r-c = {r_c!r} is not allowed; allowed: a radius > 0 m")
+
+    def make_dubins(agent: int = 0):
+        return DubinsVehicle(speed, r_c, wind=wind)
+
+    probe = make_dubins()
+    return FlyVehicle(label, speed, r_c, bank, make_dubins, sources,
+                      probe.params.acceptance_radius, wind)
+
+
+def check_vehicles(scenario: Scenario) -> None:
+    """What ``ssm check`` can check of the vehicles without flying or connecting: the kind
+    is available, a JSBSim model trims at the speed, a MAVLink connection string parses
+    (nothing is opened: an autopilot need not be up to check a scenario)."""
+    check_buildable(scenario)
+    a = scenario.agents
+    if a.vehicle_kind == "mavlink":
+        from mission.link import parse_connection
+        from mission.mavlink_vehicle import connection_for_agent
+
+        for i in range(a.count):
+            try:
+                parse_connection(connection_for_agent(a.vehicle, i))
+            except ValueError as exc:
+                raise ConfigError(f"agents.vehicle = '{a.vehicle}': {exc}") from None
+    elif a.vehicle_kind == "jsbsim":
+        _jsbsim_vehicles(scenario)[:1]  # trims (a TrimError is bad input)
+
+
+def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:
+    """The agents' minimum turning radius and where it comes from (None: no limit known)."""
+    a = scenario.agents
+    if a.vehicle_kind == "dubins":
+        return a.turn_radius, "agents.turn_radius"
+    if a.vehicle_kind == "jsbsim":
+        from aircraft.models import get_spec
+
+        spec = get_spec(a.vehicle_arg)
+        return spec.turn_radius(a.speed), f"{a.vehicle} at its bank limit (level-turn formula)"
+    return None
+
+
+def flyability_warnings(scenario: Scenario) -> list[str]:
+    """One line for each way the scenario's aircraft will not fly what the planners plan
+    (they plan for a vehicle that turns on the spot, thesis section 3.2.1)."""
+    import math
+
+    from flight.guidance import STANDARD_GRAVITY
+
+    found = turn_radius_of(scenario)
+    if found is None:
+        return []
+    r, where = found
+    a, s = scenario.arena, scenario.agents
+    out = []
+    if 2 * r > min(a.length, a.width):
+        out.append(f"the turning circle ({2 * r:.0f} m across, r_c {r:.1f} m from {where}) does "
+                   f"not fit the {a.length:g} m x {a.width:g} m arena: the aircraft will spend "
+                   "much of the mission outside it; a larger arena (or cells) fits it")
+    footprint = scenario.sensor.footprint * a.cell_size
+    if r > footprint:
+        out.append(f"r_c {r:.1f} m is {r / footprint:.1f} footprints ({footprint:g} m) wide: "
+                   "plans of short legs will be flown late, wide or not at all "
+                   "('ssm fly RUN' measures it)")
+    if s.vehicle_kind == "dubins":
+        bank = math.degrees(math.atan(s.speed**2 / (STANDARD_GRAVITY * r)))
+        if bank > DEFAULT_BANK_LIMIT_DEG:
+            out.append(f"a {r:g} m turn at {s.speed:g} m/s needs {bank:.0f} deg of bank "
+                       f"({1 / math.cos(math.radians(bank)):.1f} g); a fixed wing banks at "
+                       f"most about {DEFAULT_BANK_LIMIT_DEG:g} deg "
+                       f"(r_c >= {s.speed**2 / STANDARD_GRAVITY:.0f} m at this speed)")
+    return out

@@ -100,8 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     planners.set_defaults(func=cmd_planners)
 
     from flight.fly_command import add_fly_parser  # the flight side owns its command
+    from ssm.build import fly_vehicle  # ... and flies what the composition root builds
 
-    add_fly_parser(sub)
+    add_fly_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
 
     from aircraft.design_command import add_aircraft_parser  # the aircraft side owns its command
 
@@ -109,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from mission.commands import add_export_parser, add_serve_parser  # the MAVLink side's
 
-    add_export_parser(sub)
+    add_export_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
     add_serve_parser(sub)
     return p
 
@@ -128,12 +129,13 @@ def _overrides(args) -> dict:
 
 
 def cmd_run(args) -> int:
-    from ssm.build import make_vehicles
+    from ssm.build import flyability_warnings, make_vehicles
     from ssm.scenario import load_scenario
     from ssm.simulation import run_mission
 
     scenario = load_scenario(args.scenario, _overrides(args))
     vehicles = make_vehicles(scenario)
+    _warn(flyability_warnings(scenario))
     out = args.out or Path("runs") / f"{scenario.name}-{scenario.planner.name}-seed{scenario.seed}"
     progress = not args.quiet and sys.stderr.isatty()
     result = run_mission(scenario, vehicles=vehicles, out_dir=out, progress=progress)
@@ -152,6 +154,9 @@ def cmd_run(args) -> int:
           [("average reward", f"{s['average_reward']:.4f}"),
            ("mean known targets", f"{s['mean_known']:.2f} of {s['targets']}")]),
         ("targets detected", f"{s['targets_detected']} of {s['targets']}"),
+        *([("outside the arena", ", ".join(
+            f"agent {i} {100 * f:.1f} %" for i, f in enumerate(s["outside_arena_fraction"])
+        ) + " of the time")] if any(s.get("outside_arena_fraction") or []) else []),
         ("detections / redetections / losses",
          f"{s['detections']} / {s['redetections']} / {s['losses']}"),
         ("replans", f"{s['replans']} (median {1e3 * (pt['median'] or 0):.2f} ms, "
@@ -165,12 +170,18 @@ def cmd_run(args) -> int:
     return EXIT_OK if s["status"] == "completed" else EXIT_FAILED
 
 
+def _warn(lines: list[str]) -> None:
+    for line in lines:
+        print(f"warning: {line}", file=sys.stderr)
+
+
 def cmd_check(args) -> int:
-    from ssm.build import make_vehicles
+    from ssm.build import check_vehicles, flyability_warnings
     from ssm.scenario import load_scenario
 
     s = load_scenario(args.scenario)
-    make_vehicles(s)
+    check_vehicles(s)
+    _warn(flyability_warnings(s))
     a = s.arena
     print(f"{args.scenario}: ok")
     print(f"  arena {a.length:g} m x {a.width:g} m, {a.nx} x {a.ny} cells of {a.cell_size:g} m, "

@@ -7,8 +7,9 @@ value and what is allowed; nothing runs. ``docs/scenarios.md`` documents every k
 from __future__ import annotations
 
 import copy
+import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -139,6 +140,9 @@ class Scenario:
     belief: BeliefConfig
     output: OutputConfig
     source: str = ""  # the file it came from, for messages and run metadata
+    # the validated document as JSON (with CLI overrides applied): a run folder keeps it as
+    # scenario.json, so 'ssm fly' and 'ssm export' read the same scenario from any folder
+    document: str = field(default="", compare=False, repr=False)
 
 
 # ---------------------------------------------------------------------------------- schema
@@ -265,10 +269,15 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     output = OutputConfig(**read_table(top["output"], _OUTPUT, "output"))
     scenario = Scenario(
         top["name"], top["seed"], arena, time, sensor, targets, agents, planner, belief, output,
-        source,
+        source, _document(raw),
     )
     _check_consistency(scenario)
     return scenario
+
+
+def _document(raw: dict[str, Any]) -> str:
+    # TOML has no NaN or infinity but an infinite comm_range may come from Python
+    return json.dumps(raw, sort_keys=True, default=str)
 
 
 def _check_consistency(s: Scenario) -> None:
@@ -332,12 +341,22 @@ def _check_consistency(s: Scenario) -> None:
             f"agents.vehicle = {describe(s.agents.vehicle)} is not a known vehicle; allowed: "
             "'kinematic', 'dubins', 'jsbsim:MODEL' or 'mavlink:CONNECTION'"
         )
-    if kind != "jsbsim" and (s.agents.wind != (0.0, 0.0) or s.agents.turbulence != "none"):
+    if kind not in ("jsbsim", "dubins") and s.agents.wind != (0.0, 0.0):
         raise ConfigError(
-            f"agents.wind = {list(s.agents.wind)} / agents.turbulence = "
-            f"'{s.agents.turbulence}' with agents.vehicle = '{s.agents.vehicle}'; allowed: "
-            "wind and turbulence only for a 'jsbsim:MODEL' vehicle (the others fly the "
-            "thesis's still air)"
+            f"agents.wind = {list(s.agents.wind)} with agents.vehicle = '{s.agents.vehicle}'; "
+            "allowed: wind only for a 'dubins' or 'jsbsim:MODEL' vehicle (the kinematic one "
+            "flies the thesis's still air; an autopilot meets its own)"
+        )
+    if kind != "jsbsim" and s.agents.turbulence != "none":
+        raise ConfigError(
+            f"agents.turbulence = '{s.agents.turbulence}' with agents.vehicle = "
+            f"'{s.agents.vehicle}'; allowed: turbulence only for a 'jsbsim:MODEL' vehicle"
+        )
+    if kind in ("jsbsim", "dubins") and math.hypot(*s.agents.wind) >= s.agents.speed:
+        raise ConfigError(
+            f"agents.wind = {list(s.agents.wind)} ({math.hypot(*s.agents.wind):.3g} m/s) is not "
+            f"slower than agents.speed = {describe(s.agents.speed)} m/s; allowed: a wind the "
+            "aircraft can make progress against"
         )
     if kind == "dubins" and s.agents.turn_radius <= 0:
         raise ConfigError(

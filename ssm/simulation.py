@@ -29,6 +29,7 @@ from ssm.grid import Grid, grid_for
 from ssm.planners import KnownTarget, Plan, PlanningState, make_planner
 from ssm.planners.base import timed_plan
 from ssm.recording import EventLog, TraceWriter, timing_stats, write_json
+from ssm.run_folder import write_run_scenario
 from ssm.scenario import Scenario
 from ssm.sensor import sensor_for
 from ssm.targets import move_table, scatter_targets
@@ -176,6 +177,8 @@ class MissionLoop:
         self.out = Path(out_dir) if out_dir is not None else None
         if self.out is not None:
             self.out.mkdir(parents=True, exist_ok=True)
+            if s.document:
+                write_run_scenario(self.out, s)
         self.trace = (
             trace_writer(self.out / "trace.csv", s.agents.count, s.targets.count, self.grid.nx)
             if self.out is not None and s.output.trace
@@ -384,7 +387,15 @@ class MissionLoop:
 
     def _summary_tail(self, wall_time: float) -> dict[str, Any]:
         log = self.log
+        xy = self.track_hist[1 : self.step_index + 1]
+        g = self.grid
+        outside = ((xy[..., 0] < 0) | (xy[..., 0] > g.length) | (xy[..., 1] < 0)
+                   | (xy[..., 1] > g.width))  # fmt: skip
         return {
+            # the share of steps each agent flew outside the arena (sensing there is clamped
+            # to the edge cells, ssm/grid.py; the flyability check does not clamp)
+            "outside_arena_fraction": (outside.mean(axis=0).round(6).tolist()
+                                       if len(xy) else [0.0] * self.scenario.agents.count),
             "first_detection_s": self.first_detection,
             "replans": log.counts.get("replan", 0),
             "replans_by_trigger": dict(sorted(log.replan_triggers.items())),

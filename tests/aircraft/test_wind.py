@@ -55,7 +55,11 @@ def test_wind_on_a_vehicle_that_cannot_fly_it_is_a_one_line_error(tmp_path, caps
     p.write_text(text.replace('vehicle = "kinematic"', 'vehicle = "kinematic"\nwind = [3.0, 0.0]'))
     assert main(["check", str(p)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "wind and turbulence only for a 'jsbsim:MODEL' vehicle" in err
+    assert "\n" not in err and "wind only for a 'dubins' or 'jsbsim:MODEL' vehicle" in err
+    p.write_text(text.replace('vehicle = "kinematic"',
+                              'vehicle = "dubins"\nturn_radius = 20.0\nwind = [20.0, 0.0]'))
+    assert main(["check", str(p)]) == 2
+    assert "is not slower than agents.speed = 20" in capsys.readouterr().err
     p.write_text(text.replace('vehicle = "kinematic"', 'vehicle = "kinematic"\nwind = [3.0]'))
     assert main(["check", str(p)]) == 2
     assert "agents.wind = [3.0] is not allowed" in capsys.readouterr().err

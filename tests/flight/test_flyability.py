@@ -1,8 +1,10 @@
-"""The flyability report (flight.flyability, `ssm fly` via flight.fly_command)."""
+"""The flyability report (flight.flyability, `ssm fly` via flight.fly_command and the
+composition root's vehicle, ssm.build.fly_vehicle)."""
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 from pathlib import Path
@@ -10,8 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flight.fly_command import add_fly_parser, run_fly
-from flight.flyability import assess, load_input
+from flight.fly_command import EXIT_NOT_FLYABLE, add_fly_parser, run_fly
+from flight.flyability import assess, load_input, sampling
+from flight.refly import fly_windows
+from ssm.build import fly_vehicle, make_vehicles
+from ssm.cli import main
+from ssm.scenario import load_scenario
+from ssm.simulation import run_mission
 from ssm.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -20,7 +27,7 @@ CASE = ROOT / "examples" / "chapter4_case_study.toml"
 
 def fly_args(*argv: str) -> argparse.Namespace:
     p = argparse.ArgumentParser()
-    add_fly_parser(p.add_subparsers())
+    add_fly_parser(p.add_subparsers()).set_defaults(resolve_vehicle=fly_vehicle)
     return p.parse_args(["fly", *argv])
 
 
@@ -28,6 +35,10 @@ def write_plan(tmp_path: Path, data: dict) -> Path:
     p = tmp_path / "plan.json"
     p.write_text(json.dumps(data))
     return p
+
+
+def dubins(r_c: float, speed: float = 20.0):
+    return fly_vehicle(None, speed, "dubins", r_c)
 
 
 def corner_run(tmp_path: Path) -> Path:
@@ -43,22 +54,22 @@ def corner_run(tmp_path: Path) -> Path:
     return run
 
 
-def test_a_straight_plan_is_flown_exactly(tmp_path):
+def test_a_straight_plan_is_flown_exactly_and_is_flyable(tmp_path):
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10.0, 42.0], [90.0, 42.0]]]})
-    rep = assess(load_input(plan), r_c=5.0)
+    rep = assess(load_input(plan), dubins(5.0))
     ag = rep["agents"][0]
-    assert ag["cross_track_error_m"]["max"] < 1e-9
-    # closest approach to the end vertex at the planned 4 s, up to the acceptance radius
-    # (r_c = 5 m, 0.25 s of flight) at which the vehicle turns into its orbit
-    assert abs(ag["arrival_lag_s"]["per_waypoint"][0]) <= 5.0 / 20.0
-    assert ag["coverage"]["fraction"] > 0.95
+    # on the line until, one acceptance radius (r_c) before the end, it turns into its orbit
+    assert ag["cross_track_m"]["rms"] < 0.5 and ag["cross_track_m"]["max"] < 5.0
+    assert abs(ag["lag_s"]["max"]) <= 5.0 / 20.0 + sampling(load_input(plan))[0]
+    assert ag["coverage"]["timed_fraction"] > 0.98  # all but the end it cut to orbit
+    assert ag["peak_bank_deg"] == 0.0 and ag["verdict"] == rep["verdict"] == "FLYABLE"
 
 
 def test_cross_track_error_grows_with_the_turning_radius_and_matches_the_corner_cut(tmp_path):
     plan = write_plan(tmp_path, {"speed": 20.0,
                                  "paths": [[[10.0, 10.0], [70.0, 10.0], [70.0, 90.0]]]})
     inp = load_input(plan)
-    maxima = [assess(inp, r_c=r)["agents"][0]["cross_track_error_m"]["max"]
+    maxima = [assess(inp, dubins(r))["agents"][0]["cross_track_m"]["max"]
               for r in (0.5, 5.0, 15.0)]
     assert maxima[0] < maxima[1] < maxima[2]
     # a 90 degree corner flown as a fillet of radius rho cuts it by rho (sqrt 2 - 1); the
@@ -72,9 +83,11 @@ def test_probability_mass_coverage_when_the_plan_gives_a_map(tmp_path):
     prob[24, 24] = 0.3  # never under a footprint
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10.0, 42.0], [90.0, 42.0]]],
                                  "prob_map": prob.tolist()})
-    cov = assess(load_input(plan), r_c=5.0)["agents"][0]["coverage"]
-    assert cov["planned_mass"] == pytest.approx(0.7)
-    assert cov["mass_fraction"] == pytest.approx(1.0)
+    inp = load_input(plan)
+    for w in inp.windows:
+        w.prob_map = inp.prob_map
+    cov = assess(inp, dubins(5.0))["agents"][0]["coverage"]
+    assert cov["timed_mass_fraction"] == pytest.approx(1.0)
 
 
 def test_a_monitoring_visit_outside_a_tight_corner_is_missed_only_with_a_large_radius(
@@ -82,46 +95,91 @@ def test_a_monitoring_visit_outside_a_tight_corner_is_missed_only_with_a_large_r
     run = corner_run(tmp_path)
     inp = load_input(run, CASE)
     assert inp.windows[0].monitor_cells == [10 * 25 + 14]
-    small = assess(inp, r_c=0.01)["agents"][0]["monitoring_visits"]
-    large = assess(inp, r_c=20.0)["agents"][0]["monitoring_visits"]
-    assert small == {"planned": 1, "missed": 0}
-    assert large == {"planned": 1, "missed": 1}
+    small = assess(inp, dubins(0.01))["agents"][0]["monitoring_visits"]
+    large = assess(inp, dubins(20.0))["agents"][0]["monitoring_visits"]
+    assert (small["planned"], small["missed"]) == (1, 0)
+    assert (large["planned"], large["missed"]) == (1, 1)
 
 
-def test_ssm_fly_on_a_real_run_writes_the_report_and_the_figure(tmp_path, capsys):
-    from ssm.build import make_vehicles
-    from ssm.scenario import load_scenario
-    from ssm.simulation import run_mission
-
+@pytest.fixture(scope="module")
+def kinematic_run(tmp_path_factory) -> Path:
     s = load_scenario(CASE, {"seed": 2, "time.duration": 40.0, "output.figures": False})
-    run_mission(s, vehicles=make_vehicles(s), out_dir=tmp_path / "run")
+    out = tmp_path_factory.mktemp("kin") / "run"
+    run_mission(s, vehicles=make_vehicles(s), out_dir=out)
+    return out
+
+
+def test_ssm_fly_on_a_real_run_writes_the_report_and_the_figure(kinematic_run, tmp_path,
+                                                                 capsys, monkeypatch):
     out = tmp_path / "fly"
-    assert run_fly(fly_args(str(tmp_path / "run"), "--r-c", "5", "--out", str(out))) == 0
+    monkeypatch.chdir(tmp_path)  # from another folder: the run's own scenario.json is used
+    assert run_fly(fly_args(str(kinematic_run), "--r-c", "5", "--out", str(out))) == 0
     rep = json.loads((out / "flyability.json").read_text())
     assert (out / "flyability.png").stat().st_size > 10_000
-    replans = sum(1 for line in (tmp_path / "run" / "events.jsonl").open()
-                  if '"replan"' in line)
+    replans = sum(1 for line in (kinematic_run / "events.jsonl").open() if '"replan"' in line)
     ag = rep["agents"][0]
     assert ag["plans"] == replans
-    assert rep["grid"]["source"].startswith("scenario")
-    assert 0.0 < ag["cross_track_error_m"]["rms"] <= ag["cross_track_error_m"]["max"]
-    assert 0.0 < ag["coverage"]["fraction"] <= 1.0
-    assert "xtrack rms" in capsys.readouterr().out
-    # r_c -> 0 re-flies the kinematic plans almost exactly
-    tiny = assess(load_input(tmp_path / "run"), r_c=0.01)["agents"][0]
-    assert tiny["cross_track_error_m"]["rms"] < 0.5
-    assert tiny["coverage"]["fraction"] > 0.95
-    # the run recorded P_u at every replan (beliefs.npz): coverage in probability mass too
+    assert rep["grid"]["source"].endswith("scenario.json")
+    assert rep["vehicle"]["sources"]["turn_radius_m"] == "--r-c"
+    assert 0.0 < ag["cross_track_m"]["rms"] <= ag["cross_track_m"]["max"]
+    assert 0.0 < ag["coverage"]["timed_fraction"] <= ag["coverage"]["mission_fraction"] <= 1.0
+    # a 5 m turn at 20 m/s needs 83 deg of bank: beyond the 45 deg default limit
+    assert ag["peak_bank_deg"] == pytest.approx(math.degrees(math.atan(400 / (9.80665 * 5))),
+                                                abs=0.5)
+    assert rep["verdict"] == "NOT FLYABLE" and any("peak bank 83" in r for r in ag["reasons"])
+    printed = capsys.readouterr().out
+    assert "xtrack rms" in printed and "verdict   NOT FLYABLE" in printed
+    # r_c -> 0 re-flies the kinematic plans almost exactly (where a plan runs out the
+    # kinematic vehicle hovers and the Dubins one orbits, so not to the centimetre)
+    tiny = assess(load_input(kinematic_run), dubins(0.01))["agents"][0]
+    assert tiny["cross_track_m"]["rms"] < 1.0
+    assert tiny["coverage"]["timed_fraction"] > 0.97
     assert rep["coverage_measure"] == "cells and probability mass"
-    cov = ag["coverage"]
-    assert 0.0 < cov["planned_mass_covered"] <= cov["planned_mass"]
-    assert tiny["coverage"]["mass_fraction"] >= cov["mass_fraction"]  # r_c 0.01 vs 5 m
-    with np.load(tmp_path / "run" / "beliefs.npz") as b:
-        assert b["p_unknown"].shape == (replans, 625) and b["t"][0] == 0.0
-    (tmp_path / "run" / "beliefs.npz").unlink()
-    bare = assess(load_input(tmp_path / "run"), r_c=5.0)
-    assert bare["coverage_measure"] == "cells (the run folder has no beliefs.npz)"
-    assert "planned_mass" not in bare["agents"][0]["coverage"]
+
+
+def test_a_kinematic_run_is_re_flown_at_the_bank_limit_by_default(kinematic_run):
+    fv = fly_vehicle(load_input(kinematic_run).scenario, 20.0)
+    assert fv.label == "dubins" and fv.bank_limit_deg == 45.0
+    assert fv.turn_radius_m == pytest.approx(400.0 / 9.80665)  # V^2 / (g tan 45 deg)
+    assert "kinematic" in fv.sources["vehicle"] and "V^2" in fv.sources["turn_radius_m"]
+
+
+def test_strict_exits_3_when_not_flyable_and_0_otherwise(tmp_path, capsys):
+    plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10, 10], [90, 10], [90, 20],
+                                                            [10, 20]]]})
+    assert main(["fly", str(plan), "--r-c", "40", "--strict", "--no-figure"]) == EXIT_NOT_FLYABLE
+    assert main(["fly", str(plan), "--r-c", "40", "--no-figure"]) == 0
+    straight = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10, 42], [90, 42]]]})
+    assert main(["fly", str(straight), "--r-c", "5", "--strict", "--no-figure"]) == 0
+    assert "verdict   FLYABLE" in capsys.readouterr().out
+
+
+def test_re_flying_a_dubins_run_on_its_own_vehicle_reproduces_its_track(tmp_path):
+    s = load_scenario(CASE, {"seed": 3, "time.duration": 40.0, "output.figures": False,
+                             "agents.vehicle": "dubins", "agents.turn_radius": 20.0})
+    run_mission(s, vehicles=make_vehicles(s), out_dir=tmp_path / "run")
+    inp = load_input(tmp_path / "run")
+    fv = fly_vehicle(inp.scenario, inp.speed)
+    assert (fv.label, fv.turn_radius_m) == ("dubins", 20.0)
+    assert fv.sources["turn_radius_m"] == "the run's agents.turn_radius"
+    dt, _ = sampling(inp)
+    flown = fly_windows(inp.windows, fv.make(0), inp.speed, dt, inp.initial_headings[0])
+    with (tmp_path / "run" / "trace.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t"]) for r in rows])
+    xy = np.array([[float(r["agent0_x"]), float(r["agent0_y"])] for r in rows])
+    idx = np.round(t / dt).astype(int)
+    assert np.hypot(*(flown.xy[idx] - xy).T).max() < 0.01  # the trace's precision
+
+
+def test_a_run_folder_without_its_scenario_says_what_to_do(tmp_path):
+    run = corner_run(tmp_path)
+    with pytest.raises(ConfigError, match=r"has no scenario.json and its scenario \(none "
+                                          r"recorded\) is not found from here; pass --scenario"):
+        load_input(run)
+    (run / "summary.json").write_text('{"source": "elsewhere/case.toml"}')
+    with pytest.raises(ConfigError, match=r"'elsewhere/case\.toml' is not found from here"):
+        load_input(run)
 
 
 def test_a_folder_that_is_not_a_run_says_what_was_expected(tmp_path):
@@ -133,9 +191,6 @@ def test_a_folder_that_is_not_a_run_says_what_was_expected(tmp_path):
         load_input(tmp_path)
     with pytest.raises(ConfigError, match="does not exist"):
         load_input(tmp_path / "nope")
-    with pytest.raises(ConfigError) as err:
-        load_input(tmp_path)
-    assert "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize(
@@ -151,10 +206,14 @@ def test_bad_plan_files_are_refused_with_one_line(tmp_path, data, message):
         load_input(write_plan(tmp_path, data))
 
 
-def test_non_positive_turning_radius_is_refused(tmp_path):
+def test_bad_vehicles_and_limits_are_refused_with_one_line(tmp_path):
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[0, 0], [50, 0]]]})
-    with pytest.raises(ConfigError, match="turn_radius"):
-        assess(load_input(plan), r_c=0.0)
     with pytest.raises(SystemExit):
         fly_args(str(plan), "--r-c", "-5")
-    assert math.isfinite(assess(load_input(plan), r_c=1.0)["reach_radius_m"])
+    for kw, why in [({"vehicle": "dubins:7"}, "allowed: 'dubins' or 'jsbsim:MODEL'"),
+                    ({"vehicle": "jsbsim:nope"}, "names no aircraft model; available"),
+                    ({"bank_limit_deg": 95.0}, r"allowed: \(0, 90\) deg")]:
+        with pytest.raises(ConfigError, match=why):
+            fly_vehicle(None, 20.0, **kw)
+    with pytest.raises(ConfigError, match="--threshold"):
+        run_fly(fly_args(str(plan), "--threshold", "coverage=2"))

@@ -13,12 +13,13 @@ from pymavlink import mavwp
 from mission.commands import add_export_parser, add_serve_parser, flown_route
 from mission.qgc_plan import validate_plan
 from mission.wpl import read_wpl
+from ssm.build import fly_vehicle
 
 
 def _cli(*argv: str) -> int:
     p = argparse.ArgumentParser(prog="ssm")
     sub = p.add_subparsers()
-    add_export_parser(sub)
+    add_export_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
     add_serve_parser(sub)
     args = p.parse_args(list(argv))
     return args.func(args)

@@ -1,0 +1,48 @@
+"""Can a fixed wing fly this waypoint route? The geometric checks ``ssm export`` runs on
+what it writes (the flown checks are :mod:`flight.flyability`'s).
+
+A vehicle that turns with radius r cuts each corner with a circular fillet tangent to both
+legs; the fillet at a corner that turns by a starts r tan(a / 2) before the vertex and
+ends as far after it. A leg can be flown as planned only if it is at least as long as the
+fillets at its two ends take: r (tan(a1 / 2) + tan(a2 / 2)). A shorter leg is flown late,
+wide or not at all. A reversal (a = 180 deg) would need an infinitely long leg: the vehicle
+flies a loop about 2 r wide instead; it is counted as a turn of :data:`MAX_TURN_DEG`, so a
+reversal needs r tan(85 deg) = 11.4 r of leg, negligible for a vehicle that turns almost on
+the spot and prohibitive for a fixed wing. ``slack`` (m) is the shortfall tolerated (the
+footprint's slack: half a cell).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MAX_TURN_DEG = 170.0  # a sharper turn (a reversal) is counted as this one
+
+
+def turn_angles(points: np.ndarray) -> np.ndarray:
+    """The heading change (rad, in [0, pi]) at each vertex; 0 at the first and last."""
+    pts = np.asarray(points, float)
+    d = np.diff(pts, axis=0)
+    h = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.abs(np.remainder(np.diff(h) + math.pi, 2 * math.pi) - math.pi)
+    return np.concatenate(([0.0], turn, [0.0]))
+
+
+def short_legs(points: np.ndarray, radius: float, slack: float = 0.0
+               ) -> list[tuple[int, float, float]]:
+    """(leg index, length, length needed) of each leg more than ``slack`` shorter than its
+    fillets need."""
+    pts = np.asarray(points, float)
+    keep = np.ones(len(pts), bool)
+    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-9
+    pts = pts[keep]
+    if len(pts) < 2:
+        return []
+    a = turn_angles(pts)
+    need_at = radius * np.tan(np.minimum(a, math.radians(MAX_TURN_DEG)) / 2.0)
+    length = np.hypot(*np.diff(pts, axis=0).T)
+    need = need_at[:-1] + need_at[1:]
+    return [(i, float(length[i]), float(need[i]))
+            for i in np.flatnonzero(length + slack < need)]

@@ -1,0 +1,31 @@
+"""The geometric route checks of flight.route_check, against hand-computed fillets."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flight.route_check import short_legs, turn_angles
+
+
+def test_turn_angles():
+    pts = np.array([[0, 0], [10, 0], [10, 10], [0, 10], [10, 10]], float)
+    np.testing.assert_allclose(turn_angles(pts), [0, math.pi / 2, math.pi / 2, math.pi, 0])
+
+
+def test_a_leg_between_two_right_angles_needs_two_radii():
+    # square corners: each fillet takes r tan 45 = r of the leg at each end
+    square = np.array([[0, 0], [100, 0], [100, 39.9], [0, 39.9]], float)
+    assert short_legs(square, 20.0) == [(1, pytest.approx(39.9), pytest.approx(40.0))]
+    assert short_legs(square, 19.9) == []
+
+
+def test_a_reversal_needs_eleven_radii_of_leg_and_a_straight_line_any_length():
+    back = np.array([[0, 0], [50, 0], [0, 0]], float)
+    need = 4.0 * math.tan(math.radians(85.0))  # 45.7 m at r = 4 m
+    assert short_legs(back, 4.0) == [] and need < 50
+    assert [(i, n) for i, _, n in short_legs(back, 5.0)] == [
+        (0, pytest.approx(5 / 4 * need)), (1, pytest.approx(5 / 4 * need))]
+    assert short_legs(back, 5.0, slack=7.2) == []  # 57.2 m needed, 50 + 7.2 there
+    line = np.array([[0, 0], [1, 0], [2, 0], [2, 0], [3, 0]], float)
+    assert short_legs(line, 1000.0) == []
