@@ -264,6 +264,8 @@ def agent_metrics(
     out = {
         "plans": len(windows),
         "cross_track_m": {"rms": float(np.sqrt(np.mean(xt**2))) if len(xt) else 0.0,
+                          "median": float(np.median(xt)) if len(xt) else 0.0,
+                          "p90": float(np.percentile(xt, 90)) if len(xt) else 0.0,
                           "p95": float(np.percentile(xt, 95)) if len(xt) else 0.0,
                           "max": float(xt.max()) if len(xt) else 0.0},
         "waypoints": {"due": reached + unreached, "reached": reached, "missed": unreached},

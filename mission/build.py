@@ -203,8 +203,10 @@ def build_mission(
     elif opts.end is EndAction.RTL:
         add(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION)
     else:
-        # NAV_LAND at home, height 0 above home; param1 abort altitude (0: default).
+        # NAV_LAND at home, height 0 above home; param1 abort altitude (0: default); param4
+        # 0, not NaN: ArduPlane 4.1 reads it as the deep-stall direction with is_negative()
+        # and its SITL dies on a NaN there (seen on our ArduPlane SITL; mission.firmware).
         land_alt = geo.altitude(0.0, opts.frame, home_alt_amsl=home_alt)
-        add(MAV_CMD_NAV_LAND, frame, 0.0, 0.0, 0.0, NAN, home_lat, home_lon, land_alt)
+        add(MAV_CMD_NAV_LAND, frame, 0.0, 0.0, 0.0, 0.0, home_lat, home_lon, land_alt)
 
     return Mission.from_body(body, home=(home_lat, home_lon, home_alt), home_item=opts.home_item)

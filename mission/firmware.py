@@ -133,8 +133,16 @@ def _params(item: MissionItem) -> tuple[float, float, float, float]:
     return (item.param1, item.param2, item.param3, item.param4)
 
 
+# NaNs that sanity_check_params lets through but the conversion then reads: ArduPlane 4.1's
+# mavlink_int_to_mission_cmd sets NAV_LAND's loiter_ccw = is_negative(param4), and its SITL
+# dies on the NaN comparison ("Floating point exception", seen on our SITL); newer
+# ArduPilot tests isnan() first. We refuse them as the firmware should.
+_ARDUPILOT_NAN_HAZARD = {NAV_LAND: frozenset({3})}
+
+
 def _ardupilot_result(item: MissionItem) -> int:
-    nan_ok = _ARDUPILOT_NAN_OK.get(item.command, frozenset())
+    nan_ok = _ARDUPILOT_NAN_OK.get(item.command, frozenset()) - _ARDUPILOT_NAN_HAZARD.get(
+        item.command, frozenset())
     for i, v in enumerate(_params(item)):
         if math.isinf(v) or (math.isnan(v) and i not in nan_ok):
             return _INVALID_PARAM[i]

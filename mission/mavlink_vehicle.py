@@ -12,14 +12,19 @@
   runs at whatever speed the autopilot runs, so a SITL's speed-up speeds the loop up. A loop
   slower than the autopilot falls behind it; :attr:`lag_s` says by how much.
 * **Plans.** Each ``follow(path)`` is sent as a mission (``mode="mission"``, default):
-  ``path.points[1:]`` as NAV_WAYPOINTs at ``height_m`` ending in NAV_LOITER_UNLIM over the
-  last one, uploaded with the mission protocol and made current with MISSION_SET_CURRENT (the
+  DO_CHANGE_SPEED to the plan's speed, then ``path.points[1:]`` as NAV_WAYPOINTs at
+  ``height_m`` ending in NAV_LOITER_UNLIM over the last one, uploaded with the mission protocol and made current with MISSION_SET_CURRENT (the
   autopilot goes on with its old plan while the new one uploads), or flown by guided
-  re-targeting (``mode="guided"``): MAV_CMD_DO_REPOSITION to each waypoint in turn, the next
-  one as soon as the aircraft is within ``acceptance_radius_m`` of the current one.
-* **Start.** The first ``follow`` also switches the autopilot to AUTO (or GUIDED) and arms
-  it. ``reset`` cannot move a real aircraft: it returns where the autopilot *is*, which the
-  loop then uses.
+  re-targeting (``mode="guided"``): MAV_CMD_DO_REPOSITION to a point ``lookahead_m`` ahead
+  of the aircraft's projection on the path (a carrot), moved on as the aircraft moves, so
+  that it follows the path rather than flying to one vertex at a time; at the path's end
+  the carrot stops there and the autopilot orbits it.
+* **Start.** ``reset`` cannot move a real aircraft: it returns where the autopilot *is*,
+  which the loop then uses. An aircraft on the ground (``takeoff``, default) is first taken
+  off: a mission of NAV_TAKEOFF to ``height_m`` and a loiter ahead, AUTO, arming retried
+  until the autopilot's pre-arm checks pass, and the mission clock starts once it is at
+  height (all within ``takeoff_timeout_s`` of wall time). The first ``follow`` switches the
+  autopilot to AUTO (or GUIDED) and arms it if it is not yet.
 * **Failures.** A plan the autopilot rejects, a lost link or a dead clock end the mission
   through :class:`ssm.vehicle.VehicleFault` at the next ``advance`` (kinds
   ``"mission_upload"``, ``"command_rejected"``, ``"link_lost"``); a mission upload that failed
@@ -38,6 +43,7 @@ import time
 import warnings
 from dataclasses import dataclass
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from mission.build import EndAction, MissionOptions, build_mission
@@ -97,6 +103,9 @@ class MavlinkVehicle:
         frame: AltitudeFrame = AltitudeFrame.RELATIVE,
         mode: str = "mission",
         acceptance_radius_m: float = 10.0,
+        takeoff: bool = True,
+        takeoff_timeout_s: float = 180.0,
+        lookahead_m: float = 240.0,
         home_item: bool | None = None,
         timeouts: Timeouts | None = None,
         stall_timeout_s: float = 5.0,
@@ -119,6 +128,13 @@ class MavlinkVehicle:
         self.frame = frame
         self.mode = mode
         self.acceptance_radius_m = float(acceptance_radius_m)
+        self.takeoff = bool(takeoff)
+        if not (math.isfinite(lookahead_m) and lookahead_m > 0):
+            raise ValueError(
+                f"MavlinkVehicle lookahead_m = {lookahead_m!r} is not allowed; allowed: > 0 m"
+            )
+        self.lookahead_m = float(lookahead_m)
+        self.takeoff_timeout_s = float(takeoff_timeout_s)
         self.stall_timeout_s = float(stall_timeout_s)
         self.connection = strip_prefix(connection)
         self.client = MissionClient(self.connection, timeouts=timeouts or Timeouts())
@@ -129,9 +145,12 @@ class MavlinkVehicle:
         self._t0: float | None = None  # autopilot time of reset
         self._t = 0.0  # our time since reset (the loop's clock, on the autopilot's)
         self._state = VehicleState(0.0, 0.0, 0.0, 0.0, 0.0)
-        self._started = False
+        self._mode: str | None = None  # the mode we last set
+        self.height_agl = math.nan  # relative altitude of the last GLOBAL_POSITION_INT, m
         self._pending_fault: VehicleFault | None = None
-        self._guided: list[tuple[float, float]] = []
+        self._guided: np.ndarray | None = None  # the guided path's vertices (k, 2)
+        self._carrot_s = 0.0  # arc length of the carrot along it
+        self._sent_carrot: tuple[float, float] | None = None
         self._last_mode: int | None = None
         self._armed = False
         self.lag_s = 0.0
@@ -145,7 +164,14 @@ class MavlinkVehicle:
         """The vehicle of agent ``agent`` of a scenario whose ``agents.vehicle`` is
         ``mavlink:CONNECTION``; its georeference from :func:`geo_from_scenario`."""
         conn = connection_for_agent(scenario.agents.vehicle, agent)
-        kwargs.setdefault("height_m", float(_get(scenario, "mission", "height", 100.0)))
+        m = scenario.mission
+        kwargs.setdefault("height_m", m.height)
+        kwargs.setdefault("frame", AltitudeFrame(m.frame))
+        kwargs.setdefault("mode", m.mode)
+        kwargs.setdefault("acceptance_radius_m", m.acceptance_radius)
+        kwargs.setdefault("takeoff", m.takeoff)
+        kwargs.setdefault("takeoff_timeout_s", m.takeoff_timeout)
+        kwargs.setdefault("lookahead_m", m.lookahead)
         return cls(conn, geo_from_scenario(scenario), **kwargs)
 
     # --------------------------------------------------------------- Vehicle protocol
@@ -177,6 +203,9 @@ class MavlinkVehicle:
                 )
             self._pump(0.05)
         s = self._samples[-1]
+        if self.takeoff and self.height_agl < min(5.0, 0.25 * self.height_m) and s.speed < 3.0:
+            self._take_off(s)
+            s = self._samples[-1]
         self._t0, self._t = s.t, 0.0
         self._state = VehicleState(s.x, s.y, s.heading, s.speed, 0.0)
         off = math.hypot(s.x - x, s.y - y)
@@ -197,8 +226,9 @@ class MavlinkVehicle:
             if self.mode == "mission":
                 self._send_mission(path)
             else:
-                self._guided = [tuple(map(float, p)) for p in path.points[1:]]
-                if not self._started:
+                self._guided = np.asarray(path.points, float)
+                self._carrot_s, self._sent_carrot = 0.0, None
+                if self._mode != "GUIDED":
                     self._start("GUIDED")
                 self._retarget(force=True)
         except VehicleFault as f:
@@ -299,6 +329,7 @@ class MavlinkVehicle:
                 enu = self._state.heading + th
             heading = (enu - th + math.pi) % (2 * math.pi) - math.pi
             self._samples.append(_Sample(t, float(x), float(y), heading, speed))
+            self.height_agl = msg.relative_alt / 1000.0
         elif kind == "HEARTBEAT" and self._from_vehicle(msg):
             if msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID:
                 self._last_mode = msg.custom_mode
@@ -348,7 +379,7 @@ class MavlinkVehicle:
             frame=self.frame,
             home_item=bool(self._home_item),
             takeoff=False,
-            set_speed=False,
+            set_speed=True,  # fly the planner's speed: DO_CHANGE_SPEED before the waypoints
             acceptance_radius_m=self.acceptance_radius_m,
             include_start=False,
             end=EndAction.LOITER,
@@ -358,21 +389,40 @@ class MavlinkVehicle:
         self.uploads += 1
         first = 1 if self._home_item else 0
         self.client.set_current(first)
-        if not self._started:
+        if self._mode != "AUTO":
             self._start("AUTO")
 
     def _retarget(self, force: bool = False) -> None:
-        if not self._guided:
+        """Move the guided carrot (module docstring) and send it when it moved by more than
+        a tenth of the look-ahead (or ``force``)."""
+        if self._guided is None:
             return
         st = self._samples[-1] if self._samples else None
-        tx, ty = self._guided[0]
-        if not force:
-            if st is None or math.hypot(st.x - tx, st.y - ty) > self.acceptance_radius_m:
-                return
-            if len(self._guided) == 1:
-                return  # the last waypoint: the autopilot orbits it
-            self._guided.pop(0)
-            tx, ty = self._guided[0]
+        pts = self._guided
+        cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
+        if st is not None:
+            # the aircraft's projection on the path, never moving backwards
+            best_s, best_d = self._carrot_s - self.lookahead_m, math.inf
+            for k in range(len(pts) - 1):
+                a, b = pts[k], pts[k + 1]
+                seg = cum[k + 1] - cum[k]
+                if seg <= 0:
+                    continue
+                u = min(max(((st.x - a[0]) * (b[0] - a[0]) + (st.y - a[1]) * (b[1] - a[1]))
+                            / (seg * seg), 0.0), 1.0)  # fmt: skip
+                d = math.hypot(st.x - a[0] - u * (b[0] - a[0]), st.y - a[1] - u * (b[1] - a[1]))
+                if d < best_d and cum[k] + u * seg >= self._carrot_s - self.lookahead_m - 1e-9:
+                    best_s, best_d = cum[k] + u * seg, d
+            self._carrot_s = max(self._carrot_s, min(best_s + self.lookahead_m, cum[-1]))
+        k = min(int(np.searchsorted(cum, self._carrot_s, side="right")) - 1, len(pts) - 2)
+        seg = cum[k + 1] - cum[k]
+        u = 0.0 if seg <= 0 else (self._carrot_s - cum[k]) / seg
+        tx, ty = (float(v) for v in pts[k] + u * (pts[k + 1] - pts[k]))
+        sent = self._sent_carrot
+        if not force and sent is not None and math.hypot(tx - sent[0], ty - sent[1]) < (
+                0.1 * self.lookahead_m):
+            return
+        self._sent_carrot = (tx, ty)
         lat, lon, _ = self.geo.to_geodetic(tx, ty, 0.0)
         alt = self.geo.altitude(self.height_m, self.frame)
         v = self.client.vehicle
@@ -421,13 +471,44 @@ class MavlinkVehicle:
             )  # fmt: skip
 
         self._command(f"MAV_CMD_DO_SET_MODE {mode}", set_mode, mavlink2.MAV_CMD_DO_SET_MODE)
+        self._mode = mode
         was_armed = self._armed
-        self._command("MAV_CMD_COMPONENT_ARM_DISARM", arm, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM)
-        self._started = True
+        if not was_armed:
+            self._command("MAV_CMD_COMPONENT_ARM_DISARM", arm,
+                          mavlink2.MAV_CMD_COMPONENT_ARM_DISARM)  # fmt: skip
+            self._armed = True
         if not was_armed and self._t == 0.0 and self._samples:
             # It stood still until now: start the mission clock when it starts to fly, as
             # an in-process vehicle does, not when we connected.
             self._t0 = self._samples[-1].t
+
+    def _take_off(self, here: _Sample) -> None:
+        """Take off from the ground to ``height_m`` and loiter ahead (module docstring)."""
+        deadline = time.monotonic() + self.takeoff_timeout_s
+        ahead = 4.0 * max(self.acceptance_radius_m, 50.0)
+        h = here.heading
+        pts = np.array([[here.x, here.y], [here.x + ahead * math.cos(h), here.y + ahead * math.sin(h)]])
+        opts = MissionOptions(frame=self.frame, home_item=bool(self._home_item), takeoff=True,
+                              set_speed=False, acceptance_radius_m=self.acceptance_radius_m,
+                              include_start=False, end=EndAction.LOITER)  # fmt: skip
+        self.client.upload(build_mission(WaypointPath(pts, max(here.speed, 1.0)), self.geo,
+                                         self.height_m, opts))  # fmt: skip
+        self.client.set_current(1 if self._home_item else 0)
+        while True:  # arming is refused until the pre-arm checks pass (GPS, EKF)
+            try:
+                self._start("AUTO")
+                break
+            except VehicleFault as f:
+                if f.kind != "command_rejected" or time.monotonic() > deadline:
+                    raise ConnectionError(f"take-off: {f}") from None
+                self._pump(1.0)
+        while self.height_agl < 0.9 * self.height_m:
+            if time.monotonic() > deadline:
+                raise ConnectionError(
+                    f"take-off: the aircraft is at {self.height_agl:.0f} m of {self.height_m:g} m "
+                    f"after {self.takeoff_timeout_s:g} s"
+                )
+            self._pump(0.1)
 
     def _command(self, what: str, encode, command: int) -> None:
         """Send a command and wait for its COMMAND_ACK (retrying as the command protocol
@@ -455,11 +536,6 @@ class MavlinkVehicle:
             "link_lost",
             f"no COMMAND_ACK for {what} after {t.retries + 1} tries on {self.connection}",
         )
-
-
-def _get(scenario, table: str, key: str, default):
-    section = getattr(scenario, table, None)
-    return getattr(section, key, default) if section is not None else default
 
 
 # Defaults used until the scenario carries an arena origin (ArduPilot SITL's home, CMAC).

@@ -54,6 +54,7 @@ T = TypeVar("T")
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = mavlink2.MAV_MISSION_INVALID_SEQUENCE
+CANCELLED = mavlink2.MAV_MISSION_OPERATION_CANCELLED
 
 # Sanity bounds on altitudes (m) that catch unit mistakes (mm, cm, feet-as-metres twice)
 # before anything is sent; far outside any small-UAV envelope, well inside float32.
@@ -95,21 +96,29 @@ class Timeouts:
     """Per-message timeouts (s) and retries; defaults are the mission protocol spec's.
 
     ``heartbeat_s`` bounds the wait for the vehicle's first HEARTBEAT in
-    :meth:`MissionClient.connect`.
+    :meth:`MissionClient.connect`. Beyond the spec, a whole upload that timed out or that
+    the vehicle cancelled (its own retries ran out on a lossy link) is started again, up to
+    ``attempts`` times with a backoff doubling from ``backoff_s``, within ``budget_s`` wall
+    seconds from the first MISSION_COUNT.
     """
 
     default_s: float = 1.5
     item_s: float = 0.25
     retries: int = 5
     heartbeat_s: float = 5.0
+    attempts: int = 5
+    backoff_s: float = 0.25
+    budget_s: float = 60.0
 
     def __post_init__(self) -> None:
-        for name in ("default_s", "item_s", "heartbeat_s"):
+        for name in ("default_s", "item_s", "heartbeat_s", "backoff_s", "budget_s"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"timeout {name} must be a positive number of seconds; got {v!r}")
         if not (isinstance(self.retries, int) and 0 <= self.retries <= 100):
             raise ValueError(f"retries must be an integer in [0, 100]; got {self.retries!r}")
+        if not (isinstance(self.attempts, int) and 1 <= self.attempts <= 100):
+            raise ValueError(f"attempts must be an integer in [1, 100]; got {self.attempts!r}")
 
     def operation_bound_s(self, n_items: int) -> float:
         """Worst case for an operation on ``n_items`` items with no progress lost twice:
@@ -196,6 +205,7 @@ class MissionClient:
         self._want_component = target_component
         self.vehicle: VehicleId | None = None
         self._last_heartbeat = -math.inf
+        self.upload_attempts = 0  # how many transfers the last successful upload took
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -245,17 +255,46 @@ class MissionClient:
         requesting every item. Raises ValueError (invalid mission, or an item the vehicle's
         firmware would refuse, :mod:`mission.firmware`; nothing sent), :class:`MissionRejected`,
         :class:`MissionTimeout` or :class:`MissionProtocolError`. ``firmware_rules=False``
-        skips the firmware check (for tests of what a vehicle does with a bad item)."""
+        skips the firmware check (for tests of what a vehicle does with a bad item). A
+        transfer that times out or that the vehicle cancels is started again (``Timeouts``:
+        ``attempts``, ``backoff_s``, ``budget_s``); :attr:`upload_attempts` says how many
+        transfers the upload took."""
         validate_for_upload(mission, max_items)
         v = self.connect()
         if firmware_rules:
             check_firmware_rules(mission, Firmware.of_autopilot(v.autopilot))
+        t = self.timeouts
+        deadline = time.monotonic() + t.budget_s
+        for attempt in range(1, t.attempts + 1):
+            try:
+                self._upload_once(mission)
+                self.upload_attempts = attempt
+                return
+            except (MissionTimeout, MissionRejected) as e:
+                retryable = isinstance(e, MissionTimeout) or e.result == CANCELLED
+                wait = t.backoff_s * 2 ** (attempt - 1)
+                if not retryable or attempt == t.attempts or time.monotonic() + wait > deadline:
+                    if attempt > 1:
+                        e.args = (f"{e.args[0]} (upload attempt {attempt} of {t.attempts})",)
+                    raise
+            # drain what the failed transfer left in flight, then start again
+            end = time.monotonic() + wait
+            while time.monotonic() < end:
+                self._heartbeat_if_due()
+                self.link.recv(max(0.0, end - time.monotonic()))
+
+    def _upload_once(self, mission: Mission) -> None:
+        """One upload transfer (MISSION_COUNT to MISSION_ACK); raises on failure."""
+        v = self.connect()
         m = self.link.mav
         items = mission.items
         n = len(items)
         t = self.timeouts
         sent: set[int] = set()
-        retries_left = t.retries
+        pending: int | None = None  # the item we sent last, the one the vehicle is taking
+        resent = False  # whether ``pending`` went out again since its request
+        window = (t.retries + 1) * t.default_s  # how long no progress is tolerated
+        give_up = time.monotonic() + window
         self.link.send(m.mission_count_encode(v.system, v.component, n, MISSION))
 
         def send_item(seq: int) -> None:
@@ -263,15 +302,16 @@ class MissionClient:
             self.link.send(it.encode_int(m, v.system, v.component, seq, it.current, MISSION))
 
         while True:
-            msg = self._wait(self._upload_reply, t.default_s)
+            # the spec: the sender of the last message re-sends it on its timeout
+            msg = self._wait(self._upload_reply, t.default_s if pending is None else t.item_s)
             if msg is None:
-                if retries_left == 0:
+                if time.monotonic() >= give_up - 1e-3:
                     raise self._upload_timeout(sent, n)
-                retries_left -= 1
-                if not sent:
+                if pending is None:
                     self.link.send(m.mission_count_encode(v.system, v.component, n, MISSION))
-                elif len(sent) == n:
-                    send_item(n - 1)  # our last item or the vehicle's ACK was lost
+                else:
+                    send_item(pending)  # our item, or the vehicle's next request, was lost
+                    resent = True
                 continue
             if msg.get_type() == "MISSION_ACK":
                 if msg.type == ACCEPTED:
@@ -284,6 +324,13 @@ class MissionClient:
                         "the mission on the vehicle is incomplete"
                     )
                 if msg.type == INVALID_SEQUENCE:
+                    # ArduPilot's answer to an item it already has: its request for the next
+                    # one was lost, so send that one (it takes any item of the expected seq)
+                    if resent and pending is not None and pending + 1 < n:
+                        pending, resent = pending + 1, False
+                        send_item(pending)
+                        sent.add(pending)
+                        give_up = time.monotonic() + window
                     continue
                 raise MissionRejected(
                     "mission upload", msg.type, f" (after {len(sent)} of {n} items were requested)"
@@ -291,18 +338,16 @@ class MissionClient:
             seq = msg.seq
             if seq >= n:
                 continue  # a stale request from an earlier, longer upload
-            if seq in sent:
-                # The vehicle asked again: our item was lost. Retries are per message.
-                if retries_left == 0:
-                    raise MissionTimeout(
-                        f"vehicle requested mission item {seq} of {n} more than "
-                        f"{t.retries + 1} times; upload abandoned"
-                    )
-                retries_left -= 1
-            else:
-                retries_left = t.retries
+            if seq not in sent or (pending is not None and seq > pending):
+                give_up = time.monotonic() + window  # progress
+            elif time.monotonic() >= give_up - 1e-3:
+                raise MissionTimeout(
+                    f"vehicle requested mission item {seq} of {n} for {window:g} s without "
+                    "progress; upload abandoned"
+                )
             send_item(seq)
             sent.add(seq)
+            pending, resent = seq, False
 
     def download(self, home_item: bool = False) -> Mission:
         """Download the vehicle's mission. ``home_item``: item 0 is home (ArduPilot)."""

@@ -73,6 +73,12 @@ MODE_NAMES = {
     MODE_LOITER: "LOITER",
     MODE_GUIDED: "GUIDED",
 }
+# How each firmware pulls an upload: (s between requests of an item, re-requests before it
+# cancels). ArduPilot's MissionItemProtocol::update re-requests every 1 s and cancels after
+# 8 s without an item (upload_timeout_ms); PX4's mavlink_mission.cpp retries every 250 ms
+# and gives up after 5 s (MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT, ..._PROTOCOL_TIMEOUT_...).
+FIRMWARE_UPLOAD_TIMING = {Firmware.ARDUPILOT: (1.0, 7), Firmware.PX4: (0.25, 19)}
+
 # PX4's custom modes (px4_custom_mode.h: main_mode << 16 | sub_mode << 24) for ours.
 _PX4_MAIN_MANUAL, _PX4_MAIN_AUTO = 1, 4
 _PX4_SUB = {MODE_AUTO: 4, MODE_LOITER: 3, MODE_GUIDED: 3, MODE_RTL: 5}  # MISSION, LOITER, RTL
@@ -741,11 +747,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--item-timeout",
         type=float,
-        default=0.25,
-        help="mission upload: seconds to wait for each item before asking again (default 0.25)",
+        default=None,
+        help="mission upload: seconds to wait for each item before asking again (default: "
+        "the firmware's, ArduPilot 1 s, PX4 0.25 s)",
     )
     p.add_argument(
-        "--retries", type=int, default=5, help="mission upload: re-requests of an item (default 5)"
+        "--retries", type=int, default=None,
+        help="mission upload: re-requests of an item before cancelling (default: the "
+        "firmware's, ArduPilot 7 (8 s without an item), PX4 19 (5 s))",
     )
     p.add_argument(
         "--firmware",
@@ -775,8 +784,11 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
     o = _floats(args.origin, "--origin", 3, 4)
     geo = GeoReference(o[0], o[1], o[2], o[3] if len(o) == 4 else 0.0)
     sx, sy, sc = _floats(args.start, "--start", 3, 3)
-    if not 0 <= args.retries <= 1000:
-        raise ValueError(f"--retries = {args.retries} is not allowed; allowed: 0..1000")
+    item_timeout, retries = FIRMWARE_UPLOAD_TIMING[Firmware(args.firmware)]
+    item_timeout = item_timeout if args.item_timeout is None else args.item_timeout
+    retries = retries if args.retries is None else args.retries
+    if not 0 <= retries <= 1000:
+        raise ValueError(f"--retries = {retries} is not allowed; allowed: 0..1000")
     if not 1 <= args.system <= 255:
         raise ValueError(f"--system = {args.system} is not allowed; allowed: 1..255")
     return ServeConfig(
@@ -789,8 +801,8 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
         rate_hz=args.rate,
         system_id=args.system,
         home_item=not (args.no_home_item or args.firmware == Firmware.PX4.value),
-        item_timeout_s=args.item_timeout,
-        retries=args.retries,
+        item_timeout_s=item_timeout,
+        retries=retries,
         firmware=Firmware(args.firmware),
     )
 

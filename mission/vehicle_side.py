@@ -256,7 +256,12 @@ class MissionVehicle:
             return
         expected = len(up.items)
         if msg.seq != expected:
-            self._request(up, expected)  # out of sequence: dropped, expected one re-requested
+            if self.firmware is Firmware.ARDUPILOT:
+                # MissionItemProtocol::handle_mission_item: any other seq is acked with
+                # INVALID_SEQUENCE; the expected one is re-requested on the 1 s timer
+                self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+            else:
+                self._request(up, expected)  # out of sequence: dropped, expected one re-requested
             return
         try:
             item = MissionItem.from_message(msg)

@@ -128,6 +128,19 @@ class OutputConfig:
 
 
 @dataclass(frozen=True)
+class MissionConfig:
+    """How plans go to an autopilot (``mavlink:`` vehicles; docs/autopilots.md)."""
+
+    height: float = 100.0  # flying height above home, m
+    frame: str = "relative"  # altitudes relative to home, or "amsl"
+    mode: str = "mission"  # each plan uploaded as a mission, or "guided" re-targeting
+    acceptance_radius: float = 10.0  # NAV_WAYPOINT param2 / guided switching, m
+    takeoff: bool = True  # take off first when the aircraft is on the ground
+    takeoff_timeout: float = 180.0  # wall s for arming and the climb
+    lookahead: float = 240.0  # guided mode: the carrot's distance ahead on the path, m
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     seed: int
@@ -139,6 +152,7 @@ class Scenario:
     planner: PlannerConfig
     belief: BeliefConfig
     output: OutputConfig
+    mission: MissionConfig = MissionConfig()
     source: str = ""  # the file it came from, for messages and run metadata
     # the validated document as JSON (with CLI overrides applied): a run folder keeps it as
     # scenario.json, so 'ssm fly' and 'ssm export' read the same scenario from any folder
@@ -161,6 +175,7 @@ _TOP = {
     "planner": Field(lambda k, v: v, {}),
     "belief": Field(lambda k, v: v, {}),
     "output": Field(lambda k, v: v, {}),
+    "mission": Field(lambda k, v: v, {}),
 }
 _ARENA = {
     "length": Field(_POSITIVE, help="the arena's extent along x in metres"),
@@ -203,6 +218,15 @@ _PLANNER_COMMON = {
 }
 _BELIEF = {"loss_threshold": Field(number(0.0, 1.0, hi_open=True), 0.05)}
 _OUTPUT = {"figures": Field(boolean, True), "trace": Field(boolean, True)}
+_MISSION = {
+    "height": Field(number(1.0, 10_000.0), 100.0),
+    "frame": Field(choice("relative", "amsl"), "relative"),
+    "mode": Field(choice("mission", "guided"), "mission"),
+    "acceptance_radius": Field(number(0.0, 10_000.0), 10.0),
+    "takeoff": Field(boolean, True),
+    "takeoff_timeout": Field(number(1.0, 3600.0), 180.0),
+    "lookahead": Field(number(1.0, 100_000.0), 240.0),
+}
 
 
 def _points_or_random(key: str, value: Any):
@@ -267,9 +291,10 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     )
     belief = BeliefConfig(**read_table(top["belief"], _BELIEF, "belief"))
     output = OutputConfig(**read_table(top["output"], _OUTPUT, "output"))
+    mission = MissionConfig(**read_table(top["mission"], _MISSION, "mission"))
     scenario = Scenario(
         top["name"], top["seed"], arena, time, sensor, targets, agents, planner, belief, output,
-        source, _document(raw),
+        mission, source, _document(raw),
     )
     _check_consistency(scenario)
     return scenario

@@ -45,7 +45,7 @@ ARDUPILOT_NAN = [
     (fw.NAV_WAYPOINT, 3, fw.ACCEPTED),
     (fw.NAV_WAYPOINT, 0, fw.INVALID_PARAM1),
     (fw.NAV_WAYPOINT, 1, fw.INVALID_PARAM2),
-    (fw.NAV_LAND, 3, fw.ACCEPTED),
+    (fw.NAV_LAND, 3, fw.INVALID_PARAM4),  # accepted, then crashes ArduPlane 4.1 SITL
     (fw.NAV_TAKEOFF, 3, fw.ACCEPTED),
     (fw.NAV_TAKEOFF, 2, fw.INVALID_PARAM3),
     (fw.NAV_LOITER_UNLIM, 3, fw.INVALID_PARAM4),  # what ArduPlane SITL answered every plan with

@@ -175,7 +175,7 @@ def test_no_vehicle_fails_within_the_heartbeat_timeout():
 
 
 def test_vehicle_ignoring_the_mission_fails_in_bounded_time(client):
-    t = Timeouts(default_s=0.2, retries=2, heartbeat_s=5.0)
+    t = Timeouts(default_s=0.2, retries=2, heartbeat_s=5.0, attempts=1)
     client.timeouts = t
     with ScriptedVehicle(client.link.local_address[1]) as mute:
         client.connect()
@@ -186,6 +186,26 @@ def test_vehicle_ignoring_the_mission_fails_in_bounded_time(client):
             client.upload(m)
         assert time.monotonic() - t0 < (t.retries + 1) * t.default_s + 0.3
     assert mute.received.count("MISSION_COUNT") == 3  # sent once, retried twice
+
+
+def test_a_failed_transfer_is_started_again_with_backoff_within_the_budget(client):
+    t = Timeouts(default_s=0.2, retries=2, heartbeat_s=5.0, attempts=3, backoff_s=0.1)
+    client.timeouts = t
+    with ScriptedVehicle(client.link.local_address[1]) as mute:
+        client.connect()
+        t0 = time.monotonic()
+        with pytest.raises(MissionTimeout, match=r"was sent 3 times \(upload attempt 3 of 3\)"):
+            client.upload(small_mission())
+        took = time.monotonic() - t0
+    assert mute.received.count("MISSION_COUNT") == 9  # three transfers of three tries
+    # three transfers of (retries + 1) timeouts, and backoffs of 0.1 and 0.2 s between them
+    assert 3 * 0.6 + 0.3 - 0.05 < took < 3 * 0.6 + 0.3 + 0.5
+    with ScriptedVehicle(client.link.local_address[1]):
+        client.timeouts = Timeouts(default_s=0.2, retries=2, attempts=50, budget_s=1.0)
+        t0 = time.monotonic()
+        with pytest.raises(MissionTimeout):
+            client.upload(small_mission())
+        assert time.monotonic() - t0 < 1.0 + 0.6 + 0.3  # no new transfer after the budget
 
 
 # --- local checks: connection strings and mission validation ---------------------------------

@@ -276,7 +276,7 @@ def _mavlink_vehicle(**kw) -> MavlinkVehicle:
 
 @pytest.mark.parametrize("mode", ["mission", "guided"])
 def test_mavlink_vehicle_flies_a_path_on_the_autopilots_clock(mode):
-    mv = _mavlink_vehicle(mode=mode, acceptance_radius_m=15.0)
+    mv = _mavlink_vehicle(mode=mode, acceptance_radius_m=15.0, lookahead_m=30.0)
     serve = _serve_for(mv.link.local_address[1], "--speedup", "20", "--start", "0,0,0")
     try:
         st = mv.reset(0.0, 0.0, 0.0)
@@ -297,7 +297,8 @@ def test_mavlink_vehicle_flies_a_path_on_the_autopilots_clock(mode):
     corners = [min(math.hypot(s.x - cx, s.y - cy) for s in track) for cx, cy in square[1:]]
     assert max(corners) < 50.0, corners  # it went round the square (r_c 20 m)
     if mode == "mission":
-        assert mv.uploads == 1 and mv.reached[:3] == [1, 2, 3]
+        # item 1 is DO_CHANGE_SPEED (skipped by serve): the corners are items 2, 3, 4
+        assert mv.uploads == 1 and mv.reached[:3] == [2, 3, 4]
 
 
 def test_mavlink_vehicle_without_a_peer_fails_in_bounded_time():
