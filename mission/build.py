@@ -8,8 +8,11 @@ https://mavlink.io/en/messages/common.html#mav_commands):
 3. MAV_CMD_DO_CHANGE_SPEED to the path's speed (optional; a DO command runs as soon as the
    preceding NAV command starts, so the speed is set during the climb),
 4. one MAV_CMD_NAV_WAYPOINT per path vertex, param2 = acceptance radius,
-5. the end: MAV_CMD_NAV_LOITER_UNLIM over the last vertex, MAV_CMD_NAV_RETURN_TO_LAUNCH or
-   MAV_CMD_NAV_LAND at home.
+5. the end: MAV_CMD_NAV_LOITER_UNLIM over the last vertex, MAV_CMD_NAV_RETURN_TO_LAUNCH, or
+   a fixed-wing landing at home: MAV_CMD_DO_LAND_START, a waypoint ``approach_distance_m``
+   before home on the landing heading at the flight height, one halfway in at
+   ``approach_height_m``, and MAV_CMD_NAV_LAND at home (the autopilot glides down the last
+   leg and flares).
 
 Heights are above home (the arena ground at the local origin unless ``home_xy`` moves it);
 :class:`~mission.geo.AltitudeFrame` picks whether items carry them relative to home
@@ -22,14 +25,19 @@ import enum
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from mission.geo import AltitudeFrame, GeoReference
 from mission.items import (
     MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_DO_LAND_START,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MAV_FRAME_MISSION,
     Mission,
     MissionItem,
@@ -47,7 +55,7 @@ class EndAction(enum.Enum):
     RTL = "rtl"
     """MAV_CMD_NAV_RETURN_TO_LAUNCH."""
     LAND = "land"
-    """MAV_CMD_NAV_LAND at home (a fixed-wing also needs an approach the mission does not plan)."""
+    """DO_LAND_START, an approach on ``land_heading_deg`` and MAV_CMD_NAV_LAND at home."""
 
 
 class SpeedType(enum.IntEnum):
@@ -79,6 +87,9 @@ class MissionOptions:
     include_start: bool = True
     end: EndAction = EndAction.LOITER
     loiter_radius_m: float = 60.0
+    land_heading_deg: float = 0.0  # direction of the final approach, CCW from local x
+    approach_distance_m: float = 400.0
+    approach_height_m: float = 30.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.frame, AltitudeFrame):
@@ -90,6 +101,9 @@ class MissionOptions:
         _nonneg("acceptance_radius_m", self.acceptance_radius_m)
         _finite("loiter_radius_m", self.loiter_radius_m)
         _finite("takeoff_pitch_deg", self.takeoff_pitch_deg)
+        _finite("land_heading_deg", self.land_heading_deg)
+        _positive("approach_distance_m", self.approach_distance_m)
+        _positive("approach_height_m", self.approach_height_m)
         if self.takeoff_height_m is not None:
             _positive("takeoff_height_m", self.takeoff_height_m)
         hx, hy = self.home_xy
@@ -203,6 +217,23 @@ def build_mission(
     elif opts.end is EndAction.RTL:
         add(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION)
     else:
+        hx, hy = opts.home_xy
+        h = math.radians(opts.land_heading_deg)
+        ux, uy = math.cos(h), math.sin(h)
+        d = opts.approach_distance_m
+        (far_la, half_la), (far_lo, half_lo), _ = geo.to_geodetic(
+            np.array([hx - d * ux, hx - 0.5 * d * ux]), np.array([hy - d * uy, hy - 0.5 * d * uy]),
+            0.0)  # fmt: skip
+        # DO_LAND_START marks where the landing begins (ArduPlane's RTL_AUTOLAND and PX4's
+        # mission landing look for it); MAV_FRAME_MISSION, as PX4 takes DO_ items only so,
+        # with the approach's position as the degE7 integers ArduPilot reads it as
+        add(MAV_CMD_DO_LAND_START, MAV_FRAME_MISSION, 0.0, 0.0, 0.0, 0.0,
+            float(round(far_la * 1e7)), float(round(far_lo * 1e7)), 0.0)  # fmt: skip
+        add(MAV_CMD_NAV_WAYPOINT, frame, 0.0, opts.acceptance_radius_m, 0.0, NAN,
+            float(far_la), float(far_lo), alt)  # fmt: skip
+        approach = geo.altitude(opts.approach_height_m, opts.frame, home_alt_amsl=home_alt)
+        add(MAV_CMD_NAV_WAYPOINT, frame, 0.0, opts.acceptance_radius_m, 0.0, NAN,
+            float(half_la), float(half_lo), approach)  # fmt: skip
         # NAV_LAND at home, height 0 above home; param1 abort altitude (0: default); param4
         # 0, not NaN: ArduPlane 4.1 reads it as the deep-stall direction with is_negative()
         # and its SITL dies on a NaN there (seen on our ArduPlane SITL; mission.firmware).
@@ -210,3 +241,69 @@ def build_mission(
         add(MAV_CMD_NAV_LAND, frame, 0.0, 0.0, 0.0, 0.0, home_lat, home_lon, land_alt)
 
     return Mission.from_body(body, home=(home_lat, home_lon, home_alt), home_item=opts.home_item)
+
+
+# --- fence and rally points (MAV_MISSION_TYPE_FENCE and _RALLY) ---------------------------
+
+MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+MAV_CMD_NAV_RALLY_POINT = 5100
+
+
+def arena_fence_corners(length: float, width: float, margin_m: float = 0.0) -> np.ndarray:
+    """The arena's corners (local m, counter-clockwise from the south-west one), grown by
+    ``margin_m`` on every side: the inclusion fence of a mission over the arena."""
+    _finite("fence margin", margin_m)
+    m = float(margin_m)
+    if not (length + 2 * m > 0 and width + 2 * m > 0):
+        raise ValueError(f"fence margin {margin_m!r} m leaves no area of the "
+                         f"{length:g} m x {width:g} m arena; allowed: > -{min(length, width) / 2:g}")
+    return np.array([[-m, -m], [length + m, -m], [length + m, width + m], [-m, width + m]])
+
+
+def fence_mission(polygons) -> Mission:
+    """Inclusion polygon fences (MAV_MISSION_TYPE_FENCE items) through each polygon's
+    (lat, lon) vertices (>= 3 each): one MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION per
+    vertex, param1 its polygon's vertex count, as ArduPilot's AC_PolyFence_loader and PX4
+    read them."""
+    items: list[MissionItem] = []
+    for poly in polygons:
+        if len(poly) < 3:
+            raise ValueError(f"a fence polygon needs >= 3 vertices; got {len(poly)}")
+        items += [MissionItem(len(items) + i, MAV_FRAME_GLOBAL_INT,
+                              MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 1, float(len(poly)),
+                              x=float(la), y=float(lo), z=0.0)
+                  for i, (la, lo) in enumerate(poly)]  # fmt: skip
+    return Mission(tuple(items), home=None, home_item=False)
+
+
+def rally_mission(points) -> Mission:
+    """Rally points (MAV_MISSION_TYPE_RALLY items) at (lat, lon, height above home)."""
+    items = []
+    for i, (la, lo, h) in enumerate(points):
+        _finite("rally height", h)
+        items.append(MissionItem(i, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV_CMD_NAV_RALLY_POINT,
+                                 0, 1, x=float(la), y=float(lo), z=float(h)))  # fmt: skip
+    return Mission(tuple(items), home=None, home_item=False)
+
+
+def fence_polygon(geo: GeoReference, corners: np.ndarray) -> list[tuple[float, float]]:
+    """The (lat, lon) vertices of a polygon given in local metres."""
+    pts = np.asarray(corners, float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
+        raise ValueError(f"a fence polygon needs >= 3 (x, y) vertices; got shape {pts.shape}")
+    lat, lon, _ = geo.to_geodetic(pts[:, 0], pts[:, 1], 0.0)
+    return [(float(la), float(lo)) for la, lo in zip(lat, lon, strict=True)]
+
+
+def build_fence(geo: GeoReference, corners: np.ndarray) -> Mission:
+    """An inclusion fence through ``corners`` (local m)."""
+    return fence_mission([fence_polygon(geo, corners)])
+
+
+def build_rally(geo: GeoReference, points: np.ndarray, height_m: float) -> Mission:
+    """Rally points at ``points`` (local m), ``height_m`` above home: where the aircraft goes
+    on RTL instead of home."""
+    _positive("rally height_m", height_m)
+    pts = np.asarray(points, float).reshape(-1, 2)
+    lat, lon, _ = geo.to_geodetic(pts[:, 0], pts[:, 1], 0.0)
+    return rally_mission([(la, lo, height_m) for la, lo in zip(lat, lon, strict=True)])

@@ -93,7 +93,21 @@ def add_export_parser(sub) -> argparse.ArgumentParser:
         default="relative",
         help="altitudes relative to home (default) or above mean sea level",
     )
-    p.add_argument("--end", choices=("loiter", "rtl", "land"), default="loiter")
+    p.add_argument("--end", choices=("loiter", "rtl", "land"), default="loiter",
+                   help="after the route: loiter over its end, RTL, or land at home "
+                   "(DO_LAND_START, an approach and NAV_LAND)")
+    p.add_argument("--land-heading", type=float, default=0.0, metavar="DEG",
+                   help="--end land: direction of the final approach, deg CCW from the "
+                   "arena's x axis (default 0: landing towards +x)")
+    p.add_argument("--approach-distance", type=float, default=400.0, metavar="M",
+                   help="--end land: the approach starts this far before home (default 400)")
+    p.add_argument("--approach-height", type=float, default=30.0, metavar="M",
+                   help="--end land: height halfway down the approach (default 30)")
+    p.add_argument("--fence", type=float, default=None, metavar="MARGIN",
+                   help="add the arena, grown by MARGIN m on every side, as an inclusion "
+                   "geofence (.plan and GeoJSON)")
+    p.add_argument("--rally", action="store_true",
+                   help="add a rally point over the arena's centre at --height (.plan)")
     p.add_argument("--acceptance-radius", type=float, default=10.0, help="waypoint radius, m")
     p.add_argument("--loiter-radius", type=float, default=60.0, help="final loiter radius, m")
     p.add_argument("--no-takeoff", action="store_true", help="no NAV_TAKEOFF item")
@@ -176,6 +190,16 @@ def export(args: argparse.Namespace, notes: list[str] | None = None) -> Path:
         if scenario is not None:  # the sensor footprint at every vertex of the route
             prints = {str(args.agent): [footprint_square(scenario, x, y) for x, y in route]}
         doc = arena_geojson(geo, size, paths, prints)
+        if args.fence is not None:
+            from mission.build import arena_fence_corners
+
+            ring = arena_fence_corners(size[0], size[1], args.fence)
+            doc["features"].append({
+                "type": "Feature",
+                "geometry": {"type": "Polygon",
+                             "coordinates": [_positions(geo, np.vstack([ring, ring[:1]]))]},
+                "properties": {"kind": "fence", "inclusion": True, "margin_m": args.fence},
+            })  # fmt: skip
         if len(chosen) > 1 and len(route) >= 2:
             doc["features"].append(
                 {
@@ -196,12 +220,36 @@ def export(args: argparse.Namespace, notes: list[str] | None = None) -> Path:
         end=EndAction(args.end),
         loiter_radius_m=args.loiter_radius,
         include_start=True,
+        land_heading_deg=args.land_heading,
+        approach_distance_m=args.approach_distance,
+        approach_height_m=args.approach_height,
     )
     mission = build_mission(WaypointPath(route, speed), geo, args.height, opts)
     if args.format == "wpl":
+        if args.fence is not None or args.rally:
+            raise ExportError("--fence and --rally need --format plan (a WPL file holds "
+                              "only the mission)")
         return write_wpl(mission, out)
     firmware = MAV_AUTOPILOT_PX4 if args.firmware == "px4" else MAV_AUTOPILOT_ARDUPILOTMEGA
-    return write_plan(mission, out, firmware_type=firmware)
+    fence, rally = _fence_and_rally(args, geo, meta.get("arena"), src)
+    return write_plan(mission, out, firmware_type=firmware, fence_polygon=fence,
+                      rally_points=rally)
+
+
+def _fence_and_rally(args, geo: GeoReference, arena, src: Path):
+    """The inclusion fence (the arena grown by ``--fence`` m) and the rally point."""
+    from mission.build import arena_fence_corners, fence_polygon
+
+    if (args.fence is not None or args.rally) and arena is None:
+        raise ExportError(f"{src}: arena size unknown (no scenario found) for --fence/--rally")
+    fence = None
+    if args.fence is not None:
+        fence = fence_polygon(geo, arena_fence_corners(arena[0], arena[1], args.fence))
+    rally = ()
+    if args.rally:
+        lat, lon, _ = geo.to_geodetic(arena[0] / 2, arena[1] / 2, 0.0)
+        rally = [(float(lat), float(lon), float(args.height))]
+    return fence, rally
 
 
 def route_problems(args, scenario, route: np.ndarray, speed: float,

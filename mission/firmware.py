@@ -252,18 +252,89 @@ def _px4_result(item: MissionItem) -> int:
     return UNSUPPORTED_FRAME
 
 
+# --- fence and rally points -----------------------------------------------------------------
+
+MISSION, FENCE, RALLY = 0, 1, 2  # MAV_MISSION_TYPE
+_FENCE_COMMANDS = frozenset({
+    NAV_FENCE_RETURN_POINT, NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION, NAV_FENCE_CIRCLE_INCLUSION, NAV_FENCE_CIRCLE_EXCLUSION,
+})  # fmt: skip
+_GLOBAL_FRAMES_ALL = _ARDUPILOT_ABSOLUTE - {MAV_FRAME_MISSION} | _ARDUPILOT_RELATIVE | _TERRAIN
+
+
+def _fence_result(item: MissionItem, firmware: Firmware) -> int:
+    # ArduPilot: MissionItemProtocol_Fence's convert_MISSION_ITEM_INT_to_AC_PolyFenceItem
+    # (any global frame, the five fence commands); PX4: parse_mavlink_mission_item
+    frames = _GLOBAL_FRAMES_ALL if firmware is Firmware.ARDUPILOT else _PX4_GLOBAL_FRAMES
+    if item.frame not in frames:
+        return UNSUPPORTED_FRAME
+    if item.command not in _FENCE_COMMANDS:
+        return UNSUPPORTED
+    if not all(math.isfinite(v) for v in _params(item)):
+        return INVALID_PARAM1
+    return ACCEPTED
+
+
+def _rally_result(item: MissionItem, firmware: Firmware) -> int:
+    # ArduPilot: MissionItemProtocol_Rally's convert_MISSION_ITEM_INT_to_RallyLocation
+    # (relative frames only, the altitude an int16 of metres)
+    if item.command != NAV_RALLY_POINT:
+        return UNSUPPORTED
+    if firmware is Firmware.ARDUPILOT:
+        if item.frame not in _ARDUPILOT_RELATIVE:
+            return UNSUPPORTED_FRAME
+        if not -32768 <= item.z <= 32767:
+            return INVALID_PARAM7
+    elif item.frame not in _PX4_GLOBAL_FRAMES:
+        return UNSUPPORTED_FRAME
+    return ACCEPTED
+
+
+def stored_fence_item(item: MissionItem) -> MissionItem:
+    """A fence item as current ArduPilot gives it back: the command, param1 (vertex count or
+    radius, whole numbers), the position, no altitude, autocontinue 0
+    (MissionItemProtocol_Fence::get_item). ArduPlane 4.1 has no fence over the mission
+    protocol (its geofence is the older FENCE_POINT one): it answers MISSION_COUNT of a
+    fence with MAV_MISSION_UNSUPPORTED."""
+    return MissionItem(item.seq, MAV_FRAME_GLOBAL, item.command, item.current, 0,
+                       float(int(item.param1)), x=item.x, y=item.y, z=0.0)  # fmt: skip
+
+
+def stored_rally_item(item: MissionItem) -> MissionItem:
+    """A rally point as ArduPilot gives it back: relative altitude in whole metres
+    (RallyLocation.alt is an int16), autocontinue 0 (MissionItemProtocol_Rally::get_item
+    leaves it unset; seen on ArduPlane 4.1 SITL)."""
+    return MissionItem(item.seq, MAV_FRAME_GLOBAL_RELATIVE_ALT, NAV_RALLY_POINT, item.current,
+                       0, x=item.x, y=item.y, z=float(int(item.z)))  # fmt: skip
+
+
+def stored(item: MissionItem, mission_type: int = MISSION) -> MissionItem:
+    """What ArduPilot gives back for ``item`` of ``mission_type``."""
+    if mission_type == FENCE:
+        return stored_fence_item(item)
+    if mission_type == RALLY:
+        return stored_rally_item(item)
+    return stored_item(item)
+
+
 # --- both -----------------------------------------------------------------------------------
 
 
-def item_result(item: MissionItem, firmware: Firmware) -> int:
-    """The MAV_MISSION_RESULT ``firmware`` answers an uploaded ``item`` with (0: accepted)."""
+def item_result(item: MissionItem, firmware: Firmware, mission_type: int = MISSION) -> int:
+    """The MAV_MISSION_RESULT ``firmware`` answers an uploaded ``item`` of ``mission_type``
+    (MISSION 0, FENCE 1, RALLY 2) with (0: accepted)."""
+    if mission_type == FENCE:
+        return _fence_result(item, firmware)
+    if mission_type == RALLY:
+        return _rally_result(item, firmware)
     return _ardupilot_result(item) if firmware is Firmware.ARDUPILOT else _px4_result(item)
 
 
-def first_refusal(items, firmware: Firmware) -> tuple[int, int] | None:
+def first_refusal(items, firmware: Firmware, mission_type: int = MISSION
+                  ) -> tuple[int, int] | None:
     """``(seq, MAV_MISSION_RESULT)`` of the first item ``firmware`` refuses, or None."""
     for it in items:
-        r = item_result(it, firmware)
+        r = item_result(it, firmware, mission_type)
         if r != ACCEPTED:
             return it.seq, r
     return None

@@ -44,6 +44,7 @@ MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_DO_LAND_START = 189
 
 # Frames whose x/y are latitude/longitude. The spec asks for the _INT variants in
 # MISSION_ITEM_INT; the float variants are still met in files, and ArduPilot, PX4 and QGC

@@ -52,6 +52,9 @@ from mission.link import MavLink
 T = TypeVar("T")
 
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+RALLY = mavlink2.MAV_MISSION_TYPE_RALLY
+MISSION_TYPES = {"mission": MISSION, "fence": FENCE, "rally": RALLY}
 ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = mavlink2.MAV_MISSION_INVALID_SEQUENCE
 CANCELLED = mavlink2.MAV_MISSION_OPERATION_CANCELLED
@@ -165,9 +168,17 @@ def validate_for_upload(mission: Mission, max_items: int = MAX_ITEMS) -> None:
                 )
 
 
-def check_firmware_rules(mission: Mission, firmware: Firmware) -> None:
+def _check_type(mission_type: int) -> int:
+    if mission_type not in MISSION_TYPES.values():
+        raise ValueError(f"mission_type = {mission_type!r} is not allowed; allowed: "
+                         f"{MISSION} (mission), {FENCE} (fence), {RALLY} (rally)")
+    return int(mission_type)
+
+
+def check_firmware_rules(mission: Mission, firmware: Firmware, mission_type: int = MISSION
+                         ) -> None:
     """Raise a one-line ValueError if ``firmware`` would refuse an item of ``mission``."""
-    refused = first_refusal(mission.items, firmware)
+    refused = first_refusal(mission.items, firmware, mission_type)
     if refused is not None:
         seq, result = refused
         it = mission.items[seq]
@@ -206,6 +217,7 @@ class MissionClient:
         self.vehicle: VehicleId | None = None
         self._last_heartbeat = -math.inf
         self.upload_attempts = 0  # how many transfers the last successful upload took
+        self._type = MISSION  # the MAV_MISSION_TYPE of the operation under way
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -249,7 +261,8 @@ class MissionClient:
     # --- operations ---------------------------------------------------------------------------
 
     def upload(
-        self, mission: Mission, max_items: int = MAX_ITEMS, *, firmware_rules: bool = True
+        self, mission: Mission, max_items: int = MAX_ITEMS, *, firmware_rules: bool = True,
+        mission_type: int = MISSION,
     ) -> None:
         """Upload ``mission``; returns once the vehicle sent MAV_MISSION_ACCEPTED after
         requesting every item. Raises ValueError (invalid mission, or an item the vehicle's
@@ -258,11 +271,12 @@ class MissionClient:
         skips the firmware check (for tests of what a vehicle does with a bad item). A
         transfer that times out or that the vehicle cancels is started again (``Timeouts``:
         ``attempts``, ``backoff_s``, ``budget_s``); :attr:`upload_attempts` says how many
-        transfers the upload took."""
+        transfers the upload took. ``mission_type``: MISSION (default), FENCE or RALLY."""
         validate_for_upload(mission, max_items)
         v = self.connect()
         if firmware_rules:
-            check_firmware_rules(mission, Firmware.of_autopilot(v.autopilot))
+            check_firmware_rules(mission, Firmware.of_autopilot(v.autopilot), mission_type)
+        self._type = _check_type(mission_type)
         t = self.timeouts
         deadline = time.monotonic() + t.budget_s
         for attempt in range(1, t.attempts + 1):
@@ -295,11 +309,11 @@ class MissionClient:
         resent = False  # whether ``pending`` went out again since its request
         window = (t.retries + 1) * t.default_s  # how long no progress is tolerated
         give_up = time.monotonic() + window
-        self.link.send(m.mission_count_encode(v.system, v.component, n, MISSION))
+        self.link.send(m.mission_count_encode(v.system, v.component, n, self._type))
 
         def send_item(seq: int) -> None:
             it = items[seq]
-            self.link.send(it.encode_int(m, v.system, v.component, seq, it.current, MISSION))
+            self.link.send(it.encode_int(m, v.system, v.component, seq, it.current, self._type))
 
         while True:
             # the spec: the sender of the last message re-sends it on its timeout
@@ -308,7 +322,7 @@ class MissionClient:
                 if time.monotonic() >= give_up - 1e-3:
                     raise self._upload_timeout(sent, n)
                 if pending is None:
-                    self.link.send(m.mission_count_encode(v.system, v.component, n, MISSION))
+                    self.link.send(m.mission_count_encode(v.system, v.component, n, self._type))
                 else:
                     send_item(pending)  # our item, or the vehicle's next request, was lost
                     resent = True
@@ -349,13 +363,16 @@ class MissionClient:
             sent.add(seq)
             pending, resent = seq, False
 
-    def download(self, home_item: bool = False) -> Mission:
-        """Download the vehicle's mission. ``home_item``: item 0 is home (ArduPilot)."""
+    def download(self, home_item: bool = False, mission_type: int = MISSION) -> Mission:
+        """Download the vehicle's mission (or fence, rally points: ``mission_type``).
+        ``home_item``: item 0 is home (ArduPilot's missions)."""
+        self._type = _check_type(mission_type)
+        home_item = home_item and mission_type == MISSION
         v = self.connect()
         m = self.link.mav
         t = self.timeouts
         retries_left = t.retries
-        self.link.send(m.mission_request_list_encode(v.system, v.component, MISSION))
+        self.link.send(m.mission_request_list_encode(v.system, v.component, self._type))
         while True:
             msg = self._wait(self._count_reply, t.default_s)
             if msg is None:
@@ -365,7 +382,7 @@ class MissionClient:
                         f"{t.retries + 1} MISSION_REQUEST_LIST"
                     )
                 retries_left -= 1
-                self.link.send(m.mission_request_list_encode(v.system, v.component, MISSION))
+                self.link.send(m.mission_request_list_encode(v.system, v.component, self._type))
                 continue
             if msg.get_type() == "MISSION_ACK":
                 if msg.type in (ACCEPTED, INVALID_SEQUENCE):
@@ -377,7 +394,7 @@ class MissionClient:
         items: list[MissionItem] = []
         for seq in range(count):
             retries_left = t.retries
-            self.link.send(m.mission_request_int_encode(v.system, v.component, seq, MISSION))
+            self.link.send(m.mission_request_int_encode(v.system, v.component, seq, self._type))
             while True:
                 msg = self._wait(lambda x, s=seq: self._item_reply(x, s), t.item_s)
                 if msg is None:
@@ -388,7 +405,7 @@ class MissionClient:
                         )
                     retries_left -= 1
                     self.link.send(
-                        m.mission_request_int_encode(v.system, v.component, seq, MISSION)
+                        m.mission_request_int_encode(v.system, v.component, seq, self._type)
                     )
                     continue
                 if msg.get_type() == "MISSION_ACK":
@@ -403,16 +420,18 @@ class MissionClient:
                     ) from None
                 items.append(item)
                 break
-        self.link.send(m.mission_ack_encode(v.system, v.component, ACCEPTED, MISSION))
+        self.link.send(m.mission_ack_encode(v.system, v.component, ACCEPTED, self._type))
         return Mission(tuple(items), home_item=home_item and count > 0)
 
-    def clear(self) -> None:
-        """Clear the vehicle's mission (MISSION_CLEAR_ALL, acknowledged by MISSION_ACK)."""
+    def clear(self, mission_type: int = MISSION) -> None:
+        """Clear the vehicle's mission (or fence, rally points: ``mission_type``;
+        MISSION_CLEAR_ALL, acknowledged by MISSION_ACK)."""
+        self._type = _check_type(mission_type)
         v = self.connect()
         m = self.link.mav
         t = self.timeouts
         for _ in range(t.retries + 1):
-            self.link.send(m.mission_clear_all_encode(v.system, v.component, MISSION))
+            self.link.send(m.mission_clear_all_encode(v.system, v.component, self._type))
             msg = self._wait(self._ack_reply, t.default_s)
             if msg is None:
                 continue
@@ -485,9 +504,8 @@ class MissionClient:
             if out is not None:
                 return out
 
-    @staticmethod
-    def _mission_type_ok(msg) -> bool:
-        return getattr(msg, "mission_type", MISSION) == MISSION
+    def _mission_type_ok(self, msg) -> bool:
+        return getattr(msg, "mission_type", MISSION) == self._type
 
     def _upload_reply(self, msg):
         kind = msg.get_type()

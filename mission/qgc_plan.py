@@ -172,14 +172,40 @@ def mission_from_plan(
     return Mission.from_body(body, home=home, home_item=home_item)
 
 
-def read_plan(path: str | os.PathLike, home_item: bool = True) -> Mission:
-    """Read a .plan file (see :func:`mission_from_plan`)."""
+def read_plan_document(path: str | os.PathLike) -> dict[str, Any]:
+    """A .plan file's JSON document, checked against the schema (one-line ValueErrors)."""
     p = Path(path)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError as e:
         raise ValueError(f"{p}: not JSON ({e.msg} at line {e.lineno})") from None
-    return mission_from_plan(doc, home_item=home_item, source=str(p))
+    except UnicodeDecodeError:
+        raise ValueError(f"{p}: not a text file (a .plan is UTF-8 JSON)") from None
+    try:
+        validate_plan(doc)
+    except ValueError as e:
+        raise ValueError(f"{p}: {e}") from None
+    return doc
+
+
+def read_plan(path: str | os.PathLike, home_item: bool = True) -> Mission:
+    """Read a .plan file (see :func:`mission_from_plan`)."""
+    return mission_from_plan(read_plan_document(path), home_item=home_item, source=str(path))
+
+
+def fence_polygons(doc: dict[str, Any]) -> list[list[tuple[float, float]]]:
+    """The inclusion polygons of a .plan's geoFence, as (lat, lon) vertices (exclusion
+    polygons and circles are not sent by this project and are refused)."""
+    gf = doc["geoFence"]
+    if gf["circles"] or any(not p["inclusion"] for p in gf["polygons"]):
+        raise ValueError("geoFence: only inclusion polygons are supported (no circles or "
+                         "exclusion polygons)")
+    return [[(float(la), float(lo)) for la, lo in p["polygon"]] for p in gf["polygons"]]
+
+
+def rally_points(doc: dict[str, Any]) -> list[tuple[float, float, float]]:
+    """A .plan's rally points: (lat, lon, altitude above home)."""
+    return [(float(la), float(lo), float(alt)) for la, lo, alt in doc["rallyPoints"]["points"]]
 
 
 # --- schema check ----------------------------------------------------------------------------

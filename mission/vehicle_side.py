@@ -32,17 +32,19 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from mission.firmware import ACCEPTED, Firmware, ardupilot_home_item, item_result, stored_item
+from mission.firmware import ACCEPTED, Firmware, ardupilot_home_item, item_result, stored
 from mission.items import GLOBAL_FRAMES, MAX_ITEMS, POSITIONAL_COMMANDS, MissionItem
 from mission.link import MavLink
 
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+TYPES = (MISSION, mavlink2.MAV_MISSION_TYPE_FENCE, mavlink2.MAV_MISSION_TYPE_RALLY)
 
 
 @dataclass
 class _Upload:
     partner: tuple[int, int]
     count: int
+    mission_type: int = MISSION
     items: list[MissionItem] = field(default_factory=list)
     deadline: float = 0.0
     retries_left: int = 0
@@ -86,7 +88,8 @@ class MissionVehicle:
         self.legacy_requests = legacy_requests
         self.home = home
         self.firmware = firmware
-        self.mission: tuple[MissionItem, ...] = ()
+        # what is stored, per MAV_MISSION_TYPE: the mission, the fence, the rally points
+        self.stored: dict[int, tuple[MissionItem, ...]] = dict.fromkeys(TYPES, ())
         self.current = 0
         self.uploads_completed = 0
         self._up: _Upload | None = None
@@ -126,14 +129,22 @@ class MissionVehicle:
     def close(self) -> None:
         self.link.close()
 
+    @property
+    def mission(self) -> tuple[MissionItem, ...]:
+        return self.stored[MISSION]
+
+    @mission.setter
+    def mission(self, items: tuple[MissionItem, ...]) -> None:
+        self.stored[MISSION] = tuple(items)
+
     # --- helpers ---------------------------------------------------------------------------
 
     @property
     def _m(self):
         return self.link.mav
 
-    def _ack(self, partner: tuple[int, int], result: int) -> None:
-        self.link.send(self._m.mission_ack_encode(partner[0], partner[1], result, MISSION))
+    def _ack(self, partner: tuple[int, int], result: int, mission_type: int = MISSION) -> None:
+        self.link.send(self._m.mission_ack_encode(partner[0], partner[1], result, mission_type))
 
     def _request(self, up: _Upload, seq: int) -> None:
         enc = (
@@ -141,7 +152,7 @@ class MissionVehicle:
             if self.legacy_requests
             else self._m.mission_request_int_encode
         )
-        self.link.send(enc(up.partner[0], up.partner[1], seq, MISSION))
+        self.link.send(enc(up.partner[0], up.partner[1], seq, up.mission_type))
         up.deadline = time.monotonic() + self.item_timeout_s
 
     def broadcast_current(self) -> None:
@@ -171,7 +182,7 @@ class MissionVehicle:
         if up is not None and now >= up.deadline:
             if up.retries_left <= 0:
                 # The spec's idle state after retries run out; the old mission stays.
-                self._ack(up.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED)
+                self._ack(up.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
                 self._up = None
             else:
                 up.retries_left -= 1
@@ -195,25 +206,27 @@ class MissionVehicle:
             self._peers.add(partner)
             self._next_heartbeat = 0.0
             self.timers()
-        if not self._addressed(msg) or getattr(msg, "mission_type", MISSION) != MISSION:
+        mt = getattr(msg, "mission_type", MISSION)
+        if not self._addressed(msg) or mt not in TYPES:
             return
         kind = msg.get_type()
         if kind == "MISSION_COUNT":
-            self._on_count(partner, msg.count)
+            self._on_count(partner, msg.count, mt)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
             self._on_item(partner, msg)
         elif kind == "MISSION_REQUEST_LIST":
             self.link.send(
-                self._m.mission_count_encode(partner[0], partner[1], len(self.mission), MISSION)
+                self._m.mission_count_encode(partner[0], partner[1], len(self.stored[mt]), mt)
             )
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            self._on_download_request(partner, msg.seq)
+            self._on_download_request(partner, msg.seq, mt)
         elif kind == "MISSION_CLEAR_ALL":
             self._up = None
-            self.mission = ()
-            self.current = 0
-            self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED)
-            if self.on_stored is not None:
+            self.stored[mt] = ()
+            if mt == MISSION:
+                self.current = 0
+            self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mt)
+            if self.on_stored is not None and mt == MISSION:
                 self.on_stored(self.mission)
         elif kind == "MISSION_SET_CURRENT":
             if msg.seq < len(self.mission):
@@ -225,20 +238,21 @@ class MissionVehicle:
                 text = f"Mission seq {msg.seq} invalid (have {len(self.mission)})".encode()
                 self.link.send(self._m.statustext_encode(mavlink2.MAV_SEVERITY_ERROR, text))
 
-    def _on_count(self, partner: tuple[int, int], count: int) -> None:
+    def _on_count(self, partner: tuple[int, int], count: int, mt: int = MISSION) -> None:
         up = self._up
-        if up is not None and up.partner == partner and up.count == count and not up.items:
+        if (up is not None and up.partner == partner and up.count == count and not up.items
+                and up.mission_type == mt):
             self._request(up, 0)  # a repeated MISSION_COUNT: our first request was lost
             return
         if count > self.max_items:
             self._up = None
-            self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE)
+            self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE, mt)
             return
         if count == 0:  # the spec: an empty upload clears the mission
             self._up = None
-            self._store(partner, [])
+            self._store(partner, [], mt)
             return
-        self._up = _Upload(partner, count, retries_left=self.retries)
+        self._up = _Upload(partner, count, mt, retries_left=self.retries)
         self._finished = None
         self._request(self._up, 0)
 
@@ -252,14 +266,14 @@ class MissionVehicle:
                 and msg.seq == fin[1] - 1
                 and time.monotonic() - fin[2] < 10
             ):
-                self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED)
+                self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, getattr(msg, "mission_type", 0))
             return
         expected = len(up.items)
         if msg.seq != expected:
             if self.firmware is Firmware.ARDUPILOT:
                 # MissionItemProtocol::handle_mission_item: any other seq is acked with
                 # INVALID_SEQUENCE; the expected one is re-requested on the 1 s timer
-                self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+                self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, up.mission_type)
             else:
                 self._request(up, expected)  # out of sequence: dropped, expected one re-requested
             return
@@ -272,12 +286,12 @@ class MissionVehicle:
             self._fail(self.reject_commands[item.command])
             return
         if self.firmware is not None:
-            result = item_result(item, self.firmware)
+            result = item_result(item, self.firmware, up.mission_type)
             if result != ACCEPTED:
                 self._fail(result)
                 return
             if self.firmware is Firmware.ARDUPILOT:
-                item = stored_item(item)
+                item = stored(item, up.mission_type)
         elif item.command in POSITIONAL_COMMANDS and item.frame not in GLOBAL_FRAMES:
             self._fail(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
             return
@@ -285,7 +299,7 @@ class MissionVehicle:
         up.retries_left = self.retries
         if len(up.items) == up.count:
             self._up = None
-            self._store(partner, up.items)
+            self._store(partner, up.items, up.mission_type)
         else:
             self._request(up, len(up.items))
 
@@ -293,30 +307,35 @@ class MissionVehicle:
         up = self._up
         assert up is not None
         self._up = None  # the stored mission is left as it was
-        self._ack(up.partner, result)
+        self._ack(up.partner, result, up.mission_type)
 
-    def _store(self, partner: tuple[int, int], items: list[MissionItem]) -> None:
-        self.mission = tuple(items)
+    def _store(self, partner: tuple[int, int], items: list[MissionItem], mt: int = MISSION
+               ) -> None:
+        self.stored[mt] = tuple(items)
+        self._finished = (partner, len(items), time.monotonic())
+        self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mt)
+        if mt != MISSION:
+            return
         self.current = 0
         self.uploads_completed += 1
-        self._finished = (partner, len(items), time.monotonic())
-        self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED)
         if self.on_stored is not None:
             self.on_stored(self.mission)
         if self.mission:
             self._broadcast_current()
 
-    def _on_download_request(self, partner: tuple[int, int], seq: int) -> None:
-        if seq >= len(self.mission):
-            self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+    def _on_download_request(self, partner: tuple[int, int], seq: int, mt: int = MISSION
+                             ) -> None:
+        items = self.stored[mt]
+        if seq >= len(items):
+            self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mt)
             return
-        it = self.mission[seq]
-        if seq == 0 and self.home is not None:
+        it = items[seq]
+        if seq == 0 and self.home is not None and mt == MISSION:
             # ArduPilot reports its own home as item 0 (MAV_FRAME_GLOBAL, altitude AMSL).
             it = ardupilot_home_item(self.home)
         self.link.send(
-            it.encode_int(self._m, partner[0], partner[1], seq, 1 if seq == self.current else 0,
-                          MISSION)
+            it.encode_int(self._m, partner[0], partner[1], seq,
+                          1 if seq == self.current and mt == MISSION else 0, mt)
         )
 
 

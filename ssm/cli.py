@@ -112,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_export_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
     add_serve_parser(sub)
+    from mission.vehicle_commands import add_vehicle_parsers
+
+    add_vehicle_parsers(sub)
     return p
 
 
@@ -255,9 +258,24 @@ def cmd_planners(args) -> int:
     return EXIT_OK
 
 
+# Options whose value is a comma-separated list that may start with a minus sign
+# ("--origin -35.36,149.17,584"): argparse would take the value for an option.
+_SIGNED_LISTS = ("--origin", "--start", "--wind")
+
+
+def _glue_signed_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    for a in argv:
+        if out and out[-1] in _SIGNED_LISTS and a[:1] == "-" and a[1:2].isdigit():
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_glue_signed_values(list(sys.argv[1:] if argv is None else argv)))
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_USAGE

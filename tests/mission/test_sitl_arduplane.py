@@ -177,3 +177,71 @@ def test_the_closed_loop_flies_arduplane_sitl(tmp_path, sitl, mode):
           f"{100 * m['coverage']['timed_fraction']:.1f} %; outside "
           f"{100 * m['outside_arena']['fraction']:.1f} %")
     assert math.isfinite(m["cross_track_m"]["median"])
+
+
+def test_rally_points_read_back_as_modelled_and_the_fence_as_the_firmware_allows(client, sitl):
+    from mission.build import arena_fence_corners, build_fence, build_rally
+    from mission.protocol import FENCE, RALLY
+
+    rally = build_rally(HOME, np.array([[250.0, 250.0], [0.0, 400.0]]), 80.7)
+    client.upload(rally, mission_type=RALLY)
+    back = client.download(mission_type=RALLY)
+    assert list(back.items) == [fw.stored_rally_item(it) for it in rally.items]
+    fence = build_fence(HOME, arena_fence_corners(500.0, 500.0, 50.0))
+    try:
+        client.upload(fence, mission_type=FENCE)
+    except MissionRejected as e:
+        # ArduPlane 4.1's geofence is the older FENCE_POINT protocol (mission.firmware)
+        assert e.name == "MAV_MISSION_UNSUPPORTED"
+    else:
+        back = client.download(mission_type=FENCE)
+        assert list(back.items) == [fw.stored_fence_item(it) for it in fence.items]
+    assert not sitl.crashed
+
+
+def test_an_exported_landing_lands_and_ssm_diff_finds_it_on_board(client, sitl, tmp_path):
+    from mission.vehicle_commands import compare
+    from ssm.cli import main
+
+    route = np.array([[300.0, 300.0], [600.0, 300.0], [600.0, 0.0]])
+    m = build_mission(WaypointPath(route, 20.0), HOME, 80.0,
+                      MissionOptions(end=EndAction.LAND, acceptance_radius_m=40.0,
+                                     approach_distance_m=500.0, land_heading_deg=180.0))
+    from mission.wpl import write_wpl
+
+    file = write_wpl(m, tmp_path / "land.waypoints")
+    client.close()  # the CLI brings its own connection (one TCP peer at a time)
+    assert main(["upload", str(file), "--connect", sitl.connection]) == 0
+    assert main(["diff", str(file), "--connect", sitl.connection]) == 0
+    c = MissionClient(sitl.connection, timeouts=Timeouts(heartbeat_s=30.0))
+    c.connect()
+    got = c.download(home_item=True)
+    assert compare(m, got, 0, fw.Firmware.ARDUPILOT) == []
+    link, v = c.link, c.vehicle
+    state = {"armed": False, "alt": 0.0, "max_alt": 0.0, "landed_at": None, "texts": []}
+
+    def on(msg):
+        k = msg.get_type()
+        if k == "GLOBAL_POSITION_INT":
+            state["alt"] = msg.relative_alt / 1e3
+            state["max_alt"] = max(state["max_alt"], state["alt"])
+            state["xy"] = HOME.to_local(msg.lat / 1e7, msg.lon / 1e7)[:2]
+        elif k == "HEARTBEAT" and msg.get_srcSystem() == v.system:
+            state["armed"] = bool(msg.base_mode & 128)
+        elif k == "STATUSTEXT":
+            state["texts"].append(msg.text)
+
+    link.listeners.append(on)
+    link.send(link.mav.command_long_encode(v.system, v.component, 176, 0, 1, 10, 0, 0, 0, 0, 0))
+    end = time.monotonic() + 120
+    while not state["armed"] and time.monotonic() < end:
+        link.send(link.mav.command_long_encode(v.system, v.component, 400, 0, 1, 0, 0, 0, 0, 0, 0))
+        _wait(link, lambda: state["armed"], 1.0)
+    assert state["armed"], "ArduPlane SITL did not arm"
+    # flies the route, comes down the approach, lands and disarms on the ground
+    landed = _wait(link, lambda: state["max_alt"] > 70 and not state["armed"], 240.0)
+    c.close()
+    assert landed, (state["alt"], state["texts"][-10:])
+    assert state["alt"] < 3.0
+    assert math.hypot(*state["xy"]) < 150.0, state["xy"]  # down near home
+    assert not sitl.crashed
