@@ -4,8 +4,11 @@ A ground station (QGroundControl, MAVProxy, Mission Planner, MAVSDK) or
 :class:`mission.mavlink_vehicle.MavlinkVehicle` connects to it as it would to an autopilot:
 
 * it sends HEARTBEAT (1 Hz), GLOBAL_POSITION_INT and ATTITUDE (``rate_hz``, default 50 Hz of
-  wall-clock time), VFR_HUD (``rate_hz`` / 5), SYSTEM_TIME and MISSION_CURRENT (1 Hz and on
-  every change), MISSION_ITEM_REACHED, COMMAND_ACK;
+  wall-clock time), VFR_HUD and GPS_RAW_INT (``rate_hz`` / 5), SYSTEM_TIME, SYS_STATUS,
+  HOME_POSITION and MISSION_CURRENT (1 Hz and on every change), MISSION_ITEM_REACHED,
+  COMMAND_ACK;
+* it answers the parameter protocol with a small parameter set
+  (:mod:`mission.serve_params`), as a ground station needs before it shows a vehicle;
 * it is the vehicle side of the mission protocol (:class:`mission.vehicle_side.MissionVehicle`);
 * it obeys MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_DO_SET_MODE / SET_MODE (ArduPlane's custom
   mode numbers: MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15), MAV_CMD_MISSION_START,
@@ -60,6 +63,7 @@ from mission.items import (
 )
 from mission.link import MavLink, parse_connection
 from mission.protocol import RELATIVE_ALTITUDE_RANGE
+from mission.serve_params import ParameterServer
 from mission.vehicle_side import MissionVehicle, autopilot_of
 from ssm.vehicle import Vehicle, VehicleFault, WaypointPath
 
@@ -223,6 +227,8 @@ class ServedAircraft:
         self._last_position = (float(x), float(y))
         self.fault: str | None = None
         self.counts = {"messages": 0, "commands": 0, "reached": 0}
+        self.speedup = float(cfg.speedup)  # SIM_SPEEDUP may change it
+        self.params = ParameterServer(self)
         self._pending_current = False
 
     # ------------------------------------------------------------------------------ loop
@@ -252,7 +258,7 @@ class ServedAircraft:
 
     def tick(self) -> None:
         """Advance the simulation one telemetry period and send the fast telemetry."""
-        dt = self.cfg.speedup / self.cfg.rate_hz
+        dt = self.speedup / self.cfg.rate_hz
         self.ticks += 1
         self.sim_time = self.ticks * dt  # no drift from adding up dt
         if self.armed and self.fault is None:
@@ -265,6 +271,7 @@ class ServedAircraft:
         self._send_position()
         if self.ticks % 5 == 0:
             self._send_vfr_hud()
+            self._send_gps_raw()
 
     # --------------------------------------------------------------------- telemetry out
 
@@ -333,6 +340,35 @@ class ServedAircraft:
             )
         )
 
+    def _send_sys_status(self) -> None:
+        # the sensors a fixed wing autopilot has, all present, enabled and healthy; a
+        # fault clears AHRS health, as a failing estimator would
+        sensors = (mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink2.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                   | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
+                   | mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+                   | mavlink2.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+                   | mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_AHRS)
+        health = sensors & ~mavlink2.MAV_SYS_STATUS_AHRS if self.fault else sensors
+        self.link.send(self._m.sys_status_encode(
+            sensors, sensors, health, 0, 12600, -1, -1, 0, 0, 0, 0, 0, 0))  # fmt: skip
+
+    def _send_gps_raw(self) -> None:
+        st = self.vehicle.state
+        lat, lon, _ = self.geo.to_geodetic(st.x, st.y, 0.0)
+        height = float(getattr(self.vehicle, "height_m", self.height))
+        speed = st.speed if self.armed else 0.0
+        self.link.send(self._m.gps_raw_int_encode(
+            int(self.sim_time * 1e6), mavlink2.GPS_FIX_TYPE_3D_FIX, _i32(lat * 1e7),
+            _i32(lon * 1e7), _i32((self.home[2] + height) * 1000.0), 100, 150,
+            round(speed * 100.0), round(compass_deg(st.heading, self.geo) * 100.0) % 36000, 12,
+        ))  # fmt: skip
+
+    def _send_home(self) -> None:
+        lat, lon, alt = self.home
+        self.link.send(self._m.home_position_encode(
+            _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000.0), 0.0, 0.0, 0.0,
+            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0))  # fmt: skip
+
     def _slow_timers(self) -> None:
         now = time.monotonic()
         if now < self._next_slow:
@@ -340,6 +376,8 @@ class ServedAircraft:
         self._next_slow = now + 1.0
         self.send_heartbeat()
         self.link.send(self._m.system_time_encode(int(time.time() * 1e6), self._boot_ms()))
+        self._send_sys_status()
+        self._send_home()
         if self.missions.mission:
             self.missions.broadcast_current()
 
@@ -391,6 +429,8 @@ class ServedAircraft:
     def handle(self, msg) -> None:
         """Act on one received message."""
         self.missions.handle(msg)
+        if self._addressed(msg) and self.params.handle(msg):
+            return
         kind = msg.get_type()
         if kind in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "SET_POSITION_TARGET_GLOBAL_INT"):
             if not self._addressed(msg):
@@ -451,6 +491,9 @@ class ServedAircraft:
             return ok  # streams go out at fixed rates; accepted so that clients do not retry
         if cmd in (CMD_REQUEST_CAPABILITIES, CMD_REQUEST_MESSAGE):
             wanted = int(p[0]) if cmd == CMD_REQUEST_MESSAGE and math.isfinite(p[0]) else 148
+            if wanted == mavlink2.MAVLINK_MSG_ID_HOME_POSITION:
+                self._send_home()
+                return ok
             if wanted != mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
                 return mavlink2.MAV_RESULT_UNSUPPORTED
             self.link.send(
