@@ -8,6 +8,12 @@ air-relative one carried by the wind, so it crabs on a crosswind leg and its tur
 downwind. Guidance sees the ground velocity (as an autopilot's GPS does) and the state
 reports the ground course and ground speed.
 
+Roll: by default the vehicle banks at once (the thesis's Dubins vehicle). With
+``roll_time_constant`` (s) it banks like an aircraft: the bank follows the guidance's demand
+as a first-order lag of that time constant, at most ``roll_rate_limit`` (rad/s), updated
+at the guidance rate and held in between (the turn rate is g tan(bank) / V, bounded by
+V / r_c as before), so turns start and end late as a real aircraft's do.
+
 Time: guidance runs at a fixed rate (default 50 Hz) on the vehicle's own clock, and its
 turn-rate demand is held until the next update (zero-order hold). Between updates the
 motion is an exact circular arc, so ``advance(dt)`` ends exactly at ``t + dt`` for any dt,
@@ -68,6 +74,8 @@ class DubinsVehicle:
         record_track: bool = False,
         track_capacity: int = 180_000,
         wind: tuple[float, float] = (0.0, 0.0),
+        roll_time_constant: float | None = None,
+        roll_rate_limit: float | None = None,
     ) -> None:
         _check_positive("vehicle speed", speed, "m/s")
         _check_positive("turn_radius", turn_radius, "m (the minimum turning radius r_c)")
@@ -81,6 +89,12 @@ class DubinsVehicle:
                 f"east, north) slower than the airspeed {self.speed:g} m/s"
             )
         self.wind = (wx, wy)
+        for name, v in (("roll_time_constant", roll_time_constant),
+                        ("roll_rate_limit", roll_rate_limit)):
+            if v is not None:
+                _check_positive(name, v, "s" if name == "roll_time_constant" else "rad/s")
+        self.roll_time_constant = roll_time_constant
+        self.roll_rate_limit = roll_rate_limit if roll_rate_limit is not None else math.inf
         self.rate_hz = float(rate_hz)
         self._step = 1.0 / self.rate_hz
         step_length = self.speed * self._step
@@ -147,6 +161,8 @@ class DubinsVehicle:
         self._turn_left = math.inf  # s of turning left in the current hold
         self._command: GuidanceCommand | None = None
         self._has_path = False
+        self._bank = 0.0  # rad, + turns left (with roll dynamics)
+        self._rolled_at = -1  # the guidance step the bank was last advanced in
         if self._recorder is not None:
             self._recorder.clear()
         return self.state
@@ -218,6 +234,8 @@ class DubinsVehicle:
     @property
     def roll(self) -> float:
         """Bank (rad, + right wing down) of a coordinated turn at the held turn rate."""
+        if self.roll_time_constant is not None:
+            return -self._bank
         rate = self._rate or 0.0
         return -math.atan(self.speed * rate / STANDARD_GRAVITY)
 
@@ -255,6 +273,8 @@ class DubinsVehicle:
             v = self.speed
             cmd = self.guidance.command((self._x, self._y), self._ground_velocity())
             rate = max(-self._max_rate, min(self._max_rate, cmd.lateral_accel / v))
+            if self.roll_time_constant is not None:
+                rate = self._rolled_rate(rate)
             if cmd.mode != "loiter" and rate != 0.0:
                 # turn until the velocity points at the L1 reference point, then fly
                 # straight: never rotate past it within one hold. Binds only when L1 is
@@ -269,6 +289,18 @@ class DubinsVehicle:
             else:
                 extra = (cmd.lateral_accel, cmd.bank, cmd.cross_track_error, cmd.active_segment)
             self._recorder.append((self._time, self._x, self._y, self._heading, rate, *extra))
+
+    def _rolled_rate(self, demanded_rate: float) -> float:
+        """The turn rate of the bank after one guidance step of first-order roll towards
+        the bank of ``demanded_rate`` (module docstring, "Roll")."""
+        v, g = self.speed, STANDARD_GRAVITY
+        if self._rolled_at != self._next_update:  # once per step (a leg switch recomputes)
+            self._rolled_at = self._next_update
+            target = math.atan(v * demanded_rate / g)
+            step = (target - self._bank) * -math.expm1(-self._step / self.roll_time_constant)
+            limit = self.roll_rate_limit * self._step
+            self._bank += max(-limit, min(limit, step))
+        return max(-self._max_rate, min(self._max_rate, g * math.tan(self._bank) / v))
 
     def _propagate(
         self, start: tuple[float, float, float, float], tau: float

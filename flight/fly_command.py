@@ -43,6 +43,9 @@ def add_fly_parser(subparsers) -> argparse.ArgumentParser:
     fly.add_argument("--bank-limit", type=positive_float_arg, metavar="DEG",
                      help="bank limit the flight is judged against (default: the "
                      "aircraft's, else 45 deg)")
+    fly.add_argument("--roll-tau", type=float, metavar="S",
+                     help="Dubins vehicle: first-order roll lag, s (default: the aircraft's "
+                     "designed bank loop, else 0.3; 0: banks at once)")
     fly.add_argument("--wind", metavar="E,N",
                      help="steady wind, m/s towards east and north (default: the run's)")
     fly.add_argument("--reach", type=positive_float_arg, metavar="M",
@@ -102,7 +105,7 @@ def run_fly(args) -> int:
     except ValueError as exc:
         raise ConfigError(f"--visit-tolerance: {exc}") from None
     vehicle = resolve(inp.scenario, inp.speed, args.vehicle, args.r_c, args.bank_limit,
-                      _wind(args.wind))
+                      _wind(args.wind), args.roll_tau)
     show = not args.quiet and sys.stderr.isatty()
     end = max(w.t1 for w in inp.windows)
 
@@ -144,6 +147,8 @@ def print_report(report: dict, inp) -> None:
     print(f"vehicle   {v['vehicle']} ({src['vehicle']}) at {v['speed_mps']:g} m/s")
     print(f"r_c       {v['turn_radius_m']:.1f} m ({src['turn_radius_m']})")
     print(f"bank      limit {v['bank_limit_deg']:g} deg ({src['bank_limit_deg']})")
+    if "roll_time_constant_s" in src:
+        print(f"roll      {src['roll_time_constant_s']}")
     if any(v["wind_mps"]):
         print(f"wind      {v['wind_mps'][0]:g} m/s east, {v['wind_mps'][1]:g} m/s north "
               f"({src['wind_mps']})")

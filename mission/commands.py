@@ -264,7 +264,7 @@ def route_problems(args, scenario, route: np.ndarray, speed: float,
     if resolve is None or len(route) < 2:
         return []
     try:
-        fv = resolve(scenario, speed, args.vehicle, args.r_c, None, None)
+        fv = resolve(scenario, speed, args.vehicle, args.r_c, None, None, None)
     except ValueError as e:  # ConfigError is a ValueError: bad --vehicle / --r-c
         raise ExportError(str(e)) from None
     r = fv.turn_radius_m

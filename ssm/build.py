@@ -64,6 +64,8 @@ def _jsbsim_vehicles(scenario: Scenario) -> list[Vehicle]:
 
 
 DEFAULT_BANK_LIMIT_DEG = 45.0  # a fixed wing's bank limit when no aircraft names one
+DEFAULT_ROLL_TAU_S = 0.3  # first-order roll lag of a small fixed wing, when none is designed
+ROLL_RATE_LIMIT_DEG_S = 60.0  # ... and its roll-rate limit
 
 
 def fly_vehicle(
@@ -73,6 +75,7 @@ def fly_vehicle(
     turn_radius: float | None = None,
     bank_limit_deg: float | None = None,
     wind: tuple[float, float] | None = None,
+    roll_tau_s: float | None = None,
 ):
     """The vehicle ``ssm fly`` re-flies a run's plans on (a :class:`flight.refly.FlyVehicle`).
 
@@ -82,7 +85,10 @@ def fly_vehicle(
     whose radius comes from ``speed`` and the bank limit (default 45 deg). ``vehicle``,
     ``turn_radius`` and ``bank_limit_deg`` override; a Dubins re-fly of a JSBSim run takes
     the aircraft's measured steady-turn radius and its bank limit. ``wind`` (m/s, east,
-    north) defaults to the run's. The report says where each number came from.
+    north) defaults to the run's. The Dubins vehicle banks like an aircraft: a first-order
+    roll lag ``roll_tau_s`` (default the designed bank loop's, rise time / 2.2, for a JSBSim
+    aircraft, else 0.3 s; 0: it banks at once) limited to 60 deg/s. The report says where
+    each number came from.
     """
     import math
 
@@ -153,6 +159,19 @@ def fly_vehicle(
 
     from flight.dubins_vehicle import DubinsVehicle
 
+    if roll_tau_s is not None:
+        tau, sources["roll_time_constant_s"] = roll_tau_s, "--roll-tau"
+    elif aircraft:
+        from aircraft.jsbsim_vehicle import designed_autopilot
+
+        rise = designed_autopilot(aircraft, speed, 100.0).steps["bank"].rise_time
+        tau = rise / 2.2
+        sources["roll_time_constant_s"] = (f"jsbsim:{aircraft}'s designed bank loop (rise time "
+                                           f"{rise:.2f} s / 2.2)")
+    else:
+        tau, sources["roll_time_constant_s"] = DEFAULT_ROLL_TAU_S, "default for a small fixed wing"
+    if not (math.isfinite(tau) and tau >= 0):
+        raise ConfigError(f"--roll-tau = {tau!r} is not allowed; allowed: a time >= 0 s")
     if turn_radius is not None:
         r_c, sources["turn_radius_m"] = turn_radius, "--r-c"
     elif run_kind == "dubins" and scenario is not None:
@@ -173,7 +192,8 @@ def fly_vehicle(
         raise ConfigError(f"--r-c = {r_c!r} is not allowed; allowed: a radius > 0 m")
 
     def make_dubins(agent: int = 0):
-        return DubinsVehicle(speed, r_c, wind=wind)
+        return DubinsVehicle(speed, r_c, wind=wind, roll_time_constant=tau or None,
+                             roll_rate_limit=math.radians(ROLL_RATE_LIMIT_DEG_S))
 
     probe = make_dubins()
     return FlyVehicle(label, speed, r_c, bank, make_dubins, sources,

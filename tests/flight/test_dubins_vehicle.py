@@ -165,3 +165,42 @@ def test_the_track_recorder_keeps_the_latest_samples_in_fixed_memory():
     assert len(tr) == 100 and tr.dropped >= 100
     assert np.all(np.diff(tr.time) > 0) and tr.time[-1] <= 4.0
     assert tr.positions.shape == (100, 2)
+
+
+def test_with_roll_dynamics_the_bank_lags_first_order_and_within_its_rate_limit():
+    import math
+
+    from flight.guidance import STANDARD_GRAVITY
+
+    V, r, tau = 25.0, 50.0, 0.4
+    full = math.atan(V * V / (STANDARD_GRAVITY * r))  # the bank of the tightest turn
+    v = DubinsVehicle(V, r, 50.0, roll_time_constant=tau, roll_rate_limit=math.radians(500))
+    v.reset(0.0, 0.0, 0.0)
+    v.follow(WaypointPath(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, -2000.0]]), V))  # hard right
+    banks = []
+    for _ in range(100):  # 2 s at the guidance rate
+        v.advance(0.02)
+        banks.append(v.roll)  # + right wing down
+    # the demand saturates at the full bank: first order towards it, step by step
+    n = round(tau / 0.02)
+    assert banks[n - 1] == pytest.approx(full * (1 - math.exp(-1.0)), rel=0.05)
+    assert max(banks) <= full + 1e-9
+    slow = DubinsVehicle(V, r, 50.0, roll_time_constant=tau, roll_rate_limit=math.radians(30))
+    slow.reset(0.0, 0.0, 0.0)
+    slow.follow(WaypointPath(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, -2000.0]]), V))
+    prev = 0.0
+    for _ in range(50):
+        slow.advance(0.02)
+        assert abs(slow.roll - prev) <= math.radians(30) * 0.02 + 1e-12
+        prev = slow.roll
+
+
+def test_without_roll_dynamics_the_track_is_the_instant_bank_one():
+    path = WaypointPath(np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]]), 20.0)
+    a, b = DubinsVehicle(20.0, 10.0), DubinsVehicle(20.0, 10.0, roll_time_constant=None)
+    for v in (a, b):
+        v.reset(0.0, 0.0, 0.0)
+        v.follow(path)
+    for _ in range(100):
+        sa, sb = a.advance(0.1), b.advance(0.1)
+        assert (sa.x, sa.y, sa.heading) == (sb.x, sb.y, sb.heading)
