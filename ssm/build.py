@@ -161,6 +161,8 @@ def fly_vehicle(
 
     if roll_tau_s is not None:
         tau, sources["roll_time_constant_s"] = roll_tau_s, "--roll-tau"
+    elif run_kind == "dubins" and label == run_vehicle:
+        tau, sources["roll_time_constant_s"] = 0.0, "the run's Dubins vehicle (banks at once)"
     elif aircraft:
         from aircraft.jsbsim_vehicle import designed_autopilot
 

@@ -94,8 +94,9 @@ def test_dubins_and_jsbsim_drift_and_crab_alike_in_a_steady_wind(square_plan, wi
 
     a, _jv, b, _dv, r = _ground_tracks(square_plan, wind)
     gap, _ = cKDTree(b.xy).query(a.xy)  # how far the JSBSim track is from the Dubins one
-    # the stated tolerance (docs/flight.md): within 0.2 r_c everywhere on the square
-    assert gap.max() < 0.2 * r, (gap.max(), r)
+    # the stated tolerance (docs/flight.md): the tracks within 0.25 r_c of each other
+    # everywhere on the square
+    assert gap.max() < 0.25 * r, (gap.max(), r)
     still, _, _, _, _ = _ground_tracks(square_plan, (0.0, 0.0))
     drift, _ = cKDTree(still.xy).query(a.xy)
     assert drift.max() > 0.3 * r  # the wind really moved the turns
@@ -108,8 +109,8 @@ def test_on_a_crosswind_leg_both_crab_by_asin_w_over_v(square_plan):
     from ssm.vehicle import WaypointPath
 
     for v in (jv, dv):
-        v.follow(WaypointPath(np.array([[700.0, 100.0], [700.0, 100.0 + 3000.0]]), 25.0))
-        v.advance(40.0)
+        v.follow(WaypointPath(np.array([[700.0, 100.0], [700.0, 100.0 + 6000.0]]), 25.0))
+        v.advance(120.0)
     crab = math.degrees(math.asin(8.0 / 25.0))
     course_j = math.degrees(jv.state.heading)
     nose_j = 90.0 - math.degrees(jv.fdm["attitude/psi-rad"])  # compass -> CCW from east

@@ -38,7 +38,8 @@ def write_plan(tmp_path: Path, data: dict) -> Path:
 
 
 def dubins(r_c: float, speed: float = 20.0):
-    return fly_vehicle(None, speed, "dubins", r_c)
+    """The thesis's Dubins vehicle of radius r_c (it banks at once)."""
+    return fly_vehicle(None, speed, "dubins", r_c, roll_tau_s=0.0)
 
 
 def corner_run(tmp_path: Path) -> Path:
@@ -113,7 +114,8 @@ def test_ssm_fly_on_a_real_run_writes_the_report_and_the_figure(kinematic_run, t
                                                                  capsys, monkeypatch):
     out = tmp_path / "fly"
     monkeypatch.chdir(tmp_path)  # from another folder: the run's own scenario.json is used
-    assert run_fly(fly_args(str(kinematic_run), "--r-c", "5", "--out", str(out))) == 0
+    assert run_fly(fly_args(str(kinematic_run), "--r-c", "5", "--roll-tau", "0", "--out",
+                            str(out))) == 0
     rep = json.loads((out / "flyability.json").read_text())
     assert (out / "flyability.png").stat().st_size > 10_000
     replans = sum(1 for line in (kinematic_run / "events.jsonl").open() if '"replan"' in line)
