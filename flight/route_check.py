@@ -46,3 +46,21 @@ def short_legs(points: np.ndarray, radius: float, slack: float = 0.0
     need = need_at[:-1] + need_at[1:]
     return [(i, float(length[i]), float(need[i]))
             for i in np.flatnonzero(length + slack < need)]
+
+
+def flyable_route(points: np.ndarray, radius: float, slack: float = 0.0) -> np.ndarray:
+    """``points`` with vertices dropped until no leg is shorter than the turns at its ends
+    need (:func:`short_legs`): each time the vertex that ends the first short leg goes (the
+    last one stays, it is where the plan ends). Keeps at least the first and last vertex."""
+    pts = np.asarray(points, float)
+    while len(pts) > 2:
+        short = short_legs(pts, radius, slack)
+        if not short:
+            break
+        i = short[0][0] + 1  # the end of the first short leg
+        if i >= len(pts) - 1:
+            i = len(pts) - 2  # keep the plan's end: drop the vertex before it
+        if i <= 0:
+            break
+        pts = np.delete(pts, i, axis=0)
+    return pts

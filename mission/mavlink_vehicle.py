@@ -18,7 +18,9 @@
   re-targeting (``mode="guided"``): MAV_CMD_DO_REPOSITION to a point ``lookahead_m`` ahead
   of the aircraft's projection on the path (a carrot), moved on as the aircraft moves, so
   that it follows the path rather than flying to one vertex at a time; at the path's end
-  the carrot stops there and the autopilot orbits it.
+  the carrot stops there and the autopilot orbits it. With ``turn_radius_m`` (the
+  aircraft's), a mission first drops the vertices whose legs are too short for its turns
+  (:func:`flight.route_check.flyable_route`).
 * **Start.** ``reset`` cannot move a real aircraft: it returns where the autopilot *is*,
   which the loop then uses. An aircraft on the ground (``takeoff``, default) is first taken
   off: a mission of NAV_TAKEOFF to ``height_m`` and a loiter ahead, AUTO, arming retried
@@ -106,6 +108,7 @@ class MavlinkVehicle:
         takeoff: bool = True,
         takeoff_timeout_s: float = 180.0,
         lookahead_m: float = 240.0,
+        turn_radius_m: float = 0.0,
         home_item: bool | None = None,
         timeouts: Timeouts | None = None,
         stall_timeout_s: float = 5.0,
@@ -134,6 +137,11 @@ class MavlinkVehicle:
                 f"MavlinkVehicle lookahead_m = {lookahead_m!r} is not allowed; allowed: > 0 m"
             )
         self.lookahead_m = float(lookahead_m)
+        if not (math.isfinite(turn_radius_m) and turn_radius_m >= 0):
+            raise ValueError(
+                f"MavlinkVehicle turn_radius_m = {turn_radius_m!r} is not allowed; allowed: >= 0 m"
+            )
+        self.turn_radius_m = float(turn_radius_m)
         self.takeoff_timeout_s = float(takeoff_timeout_s)
         self.stall_timeout_s = float(stall_timeout_s)
         self.connection = strip_prefix(connection)
@@ -172,6 +180,7 @@ class MavlinkVehicle:
         kwargs.setdefault("takeoff", m.takeoff)
         kwargs.setdefault("takeoff_timeout_s", m.takeoff_timeout)
         kwargs.setdefault("lookahead_m", m.lookahead)
+        kwargs.setdefault("turn_radius_m", m.turn_radius)
         return cls(conn, geo_from_scenario(scenario), **kwargs)
 
     # --------------------------------------------------------------- Vehicle protocol
@@ -375,6 +384,13 @@ class MavlinkVehicle:
         )
 
     def _send_mission(self, path: WaypointPath) -> None:
+        if self.turn_radius_m > 0:
+            # legs the aircraft cannot turn onto are dropped (flight.route_check, the check
+            # ssm export warns with): it flies the rest instead of looping back for them
+            from flight.route_check import flyable_route
+
+            pts = flyable_route(path.points, self.turn_radius_m, 0.5 * self.acceptance_radius_m)
+            path = WaypointPath(pts, path.speed)
         opts = MissionOptions(
             frame=self.frame,
             home_item=bool(self._home_item),

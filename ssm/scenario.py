@@ -138,6 +138,7 @@ class MissionConfig:
     takeoff: bool = True  # take off first when the aircraft is on the ground
     takeoff_timeout: float = 180.0  # wall s for arming and the climb
     lookahead: float = 240.0  # guided mode: the carrot's distance ahead on the path, m
+    turn_radius: float = 0.0  # the aircraft's; > 0: drop vertices of legs too short for it, m
 
 
 @dataclass(frozen=True)
@@ -226,6 +227,7 @@ _MISSION = {
     "takeoff": Field(boolean, True),
     "takeoff_timeout": Field(number(1.0, 3600.0), 180.0),
     "lookahead": Field(number(1.0, 100_000.0), 240.0),
+    "turn_radius": Field(number(0.0, 100_000.0), 0.0),
 }
 
 

@@ -712,6 +712,8 @@ def run_mission(
     out = loop.out
     if out is not None:
         outputs = ["events.jsonl", "summary.json"] + (["trace.csv"] if loop.trace else [])
+        if (out / "scenario.json").is_file():
+            outputs.append("scenario.json")
         if loop.belief_log:
             np.savez_compressed(out / "beliefs.npz",
                                 t=np.array([t for t, _ in loop.belief_log]),

@@ -29,3 +29,14 @@ def test_a_reversal_needs_eleven_radii_of_leg_and_a_straight_line_any_length():
     assert short_legs(back, 5.0, slack=7.2) == []  # 57.2 m needed, 50 + 7.2 there
     line = np.array([[0, 0], [1, 0], [2, 0], [2, 0], [3, 0]], float)
     assert short_legs(line, 1000.0) == []
+
+
+def test_a_route_is_made_flyable_by_dropping_the_vertices_of_its_short_legs():
+    from flight.route_check import flyable_route
+
+    zigzag = np.array([[0, 0], [100, 0], [100, 10], [200, 10], [200, 0], [400, 0]], float)
+    out = flyable_route(zigzag, 20.0)
+    assert short_legs(out, 20.0) == []
+    assert (out[0] == zigzag[0]).all() and (out[-1] == zigzag[-1]).all()
+    assert len(out) < len(zigzag)
+    assert flyable_route(zigzag, 0.1).tolist() == zigzag.tolist()  # nothing to drop

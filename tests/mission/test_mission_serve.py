@@ -471,3 +471,24 @@ def test_100k_random_and_mutated_frames_into_the_client_parser():
         sender.close()
         mv.close()
     assert got > 10_000 and mv.link.bad_messages > 10_000
+
+
+def test_with_the_aircrafts_turning_radius_short_legs_are_dropped_before_upload():
+    from flight.route_check import short_legs
+
+    mv = _mavlink_vehicle(turn_radius_m=40.0, acceptance_radius_m=20.0)
+    serve = _serve_for(mv.link.local_address[1], "--speedup", "5")
+    try:
+        mv.reset(0.0, 0.0, 0.0)
+        zigzag = np.array([[0, 0], [200, 0], [200, 12], [400, 12], [400, 0], [600, 0]], float)
+        mv.follow(WaypointPath(zigzag, 20.0))
+        mv.advance(0.2)
+        sent = mv.client.download(home_item=True)
+    finally:
+        mv.close()
+        stop_process(serve)
+    wps = [GEO.to_local(it.x, it.y)[:2] for it in sent.items if it.command == 16][1:]
+    flown = np.array([[mv_x, mv_y] for mv_x, mv_y in wps])
+    assert len(flown) < len(zigzag) - 1  # some of the 12 m legs went
+    assert short_legs(np.vstack([zigzag[:1], flown]), 40.0, 10.0) == []
+    assert flown[-1] == pytest.approx(zigzag[-1], abs=0.01)  # the plan's end stays
