@@ -31,7 +31,7 @@ from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_windows
 from flight.verdict import Thresholds, Verdict, judge_agent
 from ssm.grid import Grid
 from ssm.validation import ConfigError
-from ssm.vehicle import VehicleFault
+from ssm.vehicle import VehicleFault, WaypointPath
 
 # Thesis chapter 4 defaults (section 4.5.1), used for plan files that give no arena:
 # 100 m x 100 m, 4 m cells, 5 x 5 footprint, dT = 0.2 s.
@@ -54,7 +54,6 @@ class FlyInput:
     windows: list[Window]
     n_agents: int
     initial_headings: list[float | None]
-    prob_map: np.ndarray | None = None
     scenario: Any = None
 
 
@@ -140,7 +139,9 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
             if a not in planned[i]:
                 continue
             cells = [x_hat[t] for t in monitors[a] if t in x_hat] if a < len(monitors) else []
-            windows.append(Window(a, times[i], until[i, a], np.asarray(pts, float), cells))
+            arr = path_vertices(pts, f"'{folder}/events.jsonl' replan at t = {times[i]:g} s, "
+                                     f"agent {a}")
+            windows.append(Window(a, times[i], until[i, a], arr, cells))
     beliefs = folder / "beliefs.npz"
     if beliefs.is_file():  # P_u at each replan: coverage in probability mass too
         with np.load(beliefs) as b:
@@ -164,38 +165,50 @@ def _load_plan(path: Path, expected: str) -> FlyInput:
     if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
         raise ConfigError(f"{path}: speed = {speed!r} is not allowed; allowed: a number > 0 m/s")
     dt = data.get("dt", DEFAULT_DT)
-    if not (isinstance(dt, int | float) and dt > 0):
-        raise ConfigError(f"{path}: dt = {dt!r} is not allowed; allowed: a number > 0 s")
+    if not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0 < dt <= 60):
+        raise ConfigError(f"{path}: dt = {dt!r} is not allowed; allowed: a number in (0, 60] s")
     arena = data.get("arena", DEFAULT_ARENA)
     grid = _grid_from_arena(arena, str(path))
     paths = data["paths"]
     if not isinstance(paths, list) or not paths:
         raise ConfigError(f"{path}: paths must be a non-empty list of paths [[x, y], ...]")
-    windows = []
-    for a, pts in enumerate(paths):
-        try:
-            arr = np.asarray(pts, dtype=float)
-        except (TypeError, ValueError):
-            arr = np.zeros((0,))
-        if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(np.isfinite(arr)):
-            raise ConfigError(f"{path}: paths[{a}] is not allowed; allowed: a list of "
-                              "[x, y] vertices (m)")
-        if arr.shape[0] < 2:
-            raise ConfigError(f"{path}: paths[{a}] has {arr.shape[0]} vertex; a path needs "
-                              "at least two vertices (start and one waypoint)")
-        length = float(np.hypot(*np.diff(arr, axis=0).T).sum())
-        windows.append(Window(a, 0.0, length / speed, arr))
     prob = data.get("prob_map")
     prob_map = None
     if prob is not None:
-        prob_map = np.asarray(prob, dtype=float).reshape(-1)
-        if prob_map.shape[0] != grid.n_cells:
+        try:
+            prob_map = np.asarray(prob, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            prob_map = np.zeros(0)
+        if prob_map.shape[0] != grid.n_cells or not np.all(np.isfinite(prob_map)):
             raise ConfigError(f"{path}: prob_map has {prob_map.shape[0]} values; allowed: "
-                              f"{grid.ny} rows of {grid.nx} cells (row j = y index)")
+                              f"{grid.ny} rows of {grid.nx} probabilities (row j = y index)")
+    windows = []
+    for a, pts in enumerate(paths):
+        arr = path_vertices(pts, f"{path}: paths[{a}]")
+        length = WaypointPath(arr, float(speed)).length
+        windows.append(Window(a, 0.0, length / speed, arr, prob_map=prob_map))
     headings = data.get("headings") or [None] * len(paths)
+    if not (isinstance(headings, list) and len(headings) == len(paths) and all(
+            h is None or (isinstance(h, int | float) and math.isfinite(h)) for h in headings)):
+        raise ConfigError(f"{path}: headings = {headings!r} is not allowed; allowed: one "
+                          "course per path, rad CCW from east, or null")
     return FlyInput("plan", path, float(speed), float(dt), grid,
                     "plan file" if "arena" in data else "thesis chapter-4 defaults",
-                    windows, len(paths), list(headings), prob_map)
+                    windows, len(paths), list(headings))
+
+
+def path_vertices(pts: Any, where: str) -> np.ndarray:
+    """A path's (k, 2) vertices, k >= 2, finite; a one-line ConfigError otherwise."""
+    try:
+        arr = np.asarray(pts, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.zeros((0,))
+    if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{where} is not allowed; allowed: a list of [x, y] vertices (m)")
+    if arr.shape[0] < 2:
+        raise ConfigError(f"{where} has {arr.shape[0]} vertex; a path needs at least two "
+                          "vertices (start and one waypoint)")
+    return arr
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -256,8 +269,7 @@ def assess(
             flown = fly_windows(wins, vehicle.make(a), inp.speed, dt, h0, progress)
         except VehicleFault as exc:
             fault = f"{exc.kind}: {exc}"
-            flown = Samples(planned.t[:1], planned.xy[:1], planned.window[:1],
-                            np.zeros(1), np.ones(1))  # fmt: skip
+            flown = Samples(planned.t[:1], planned.xy[:1], np.zeros(1), np.ones(1))
         m = agent_metrics(wins, planned, flown, inp.grid, inp.speed, tol, every,
                           run=inp.kind == "run")  # fmt: skip
         verdict, reasons = judge_agent(m, inp.grid.h, vehicle.bank_limit_deg, th)

@@ -30,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from flight.refly import Samples, Window
-from ssm.grid import Grid
+from flight.route_check import segment_distance, without_repeats
+from ssm.grid import Grid, distance_outside
+from ssm.vehicle import WaypointPath
 
 
 @dataclass(frozen=True)
@@ -66,21 +68,6 @@ class PlanProgress:
     cross_track: np.ndarray
 
 
-def _dedup(points: np.ndarray) -> np.ndarray:
-    keep = np.ones(len(points), bool)
-    keep[1:] = np.hypot(*np.diff(points, axis=0).T) > 1e-9
-    return points[keep]
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """Distance from p to segment a-b, and the projection parameter u (1 at b)."""
-    ab = b - a
-    L2 = float(ab @ ab)
-    u = float((p - a) @ ab / L2) if L2 > 0 else 1.0
-    c = a + min(max(u, 0.0), 1.0) * ab
-    return float(np.hypot(*(p - c))), u
-
-
 def plan_progress(
     window: Window, t: np.ndarray, xy: np.ndarray, speed: float, reach: float,
     due_until: float | None = None,
@@ -90,9 +77,10 @@ def plan_progress(
     Waypoints whose planned arrival is after ``due_until`` (the replan that replaced the
     plan) are not due: they appear in neither arrival array.
     """
-    pts = _dedup(np.asarray(window.points, float))
-    cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
-    planned = window.t0 + cum / speed
+    pts = without_repeats(window.points)
+    if len(pts) < 2:  # a plan to stay where it is: nothing to reach, no leg to be off
+        return PlanProgress(np.zeros(0), np.zeros(0), np.full(len(t), np.nan))
+    planned = window.t0 + WaypointPath(pts, speed).arrival_times
     n_due = len(pts) - 1
     if due_until is not None:
         n_due = int(np.searchsorted(planned[1:], due_until + 1e-9, side="right"))
@@ -104,7 +92,7 @@ def plan_progress(
         if j >= len(pts):
             break
         p = xy[i]
-        d_leg, u = _segment_distance(p, pts[j - 1], pts[j])
+        d_leg, u = segment_distance(p, pts[j - 1], pts[j])
         xt[i] = d_leg
         d = float(np.hypot(*(p - pts[j])))
         if d <= reach:
@@ -121,7 +109,7 @@ def plan_progress(
         j += 1
         best_d, best_t = math.inf, math.nan
         # this sample is already on the next leg
-        xt[i] = _segment_distance(p, pts[j - 1], pts[j])[0] if j < len(pts) else math.nan
+        xt[i] = segment_distance(p, pts[j - 1], pts[j])[0] if j < len(pts) else math.nan
     if j < len(pts) and math.isfinite(best_d):
         flown[j] = best_t  # the window ended inside the circle of its next waypoint
     return PlanProgress(planned[1 : n_due + 1], flown[1 : n_due + 1], xt)
@@ -257,10 +245,7 @@ def agent_metrics(
     if has_mass:
         coverage["timed_mass_fraction"] = m_timed / m_plan if m_plan > 0 else 1.0
 
-    x, y = flown.xy[:, 0], flown.xy[:, 1]
-    dx = np.maximum(np.maximum(-x, x - grid.length), 0.0)
-    dy = np.maximum(np.maximum(-y, y - grid.width), 0.0)
-    outside = np.hypot(dx, dy)
+    outside = distance_outside(flown.xy, grid.length, grid.width)
     out = {
         "plans": len(windows),
         "cross_track_m": {"rms": float(np.sqrt(np.mean(xt**2))) if len(xt) else 0.0,

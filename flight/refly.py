@@ -69,13 +69,12 @@ class FlyVehicle:
 
 @dataclass(frozen=True)
 class Samples:
-    """A track sampled every ``dt``: times (s), positions (n, 2) m, window index of each
-    sample, and for a flown track |bank| (rad), load factor (g) and whether the vehicle's
-    guidance was orbiting the end of its plan (its own loiter rule, not the plan)."""
+    """A track sampled every ``dt``: times (s), positions (n, 2) m, and for a flown track
+    |bank| (rad), load factor (g) and whether the vehicle's guidance was orbiting the end of
+    its plan (its own loiter rule, not the plan)."""
 
     t: np.ndarray
     xy: np.ndarray
-    window: np.ndarray
     bank: np.ndarray | None = None
     load_factor: np.ndarray | None = None
     orbiting: np.ndarray | None = None
@@ -116,9 +115,9 @@ def fly_windows(
     st = vehicle.reset(float(first[0, 0]), float(first[0, 1]), float(h0))
     t = windows[0].t0
     flown = not isinstance(vehicle, KinematicVehicle)
-    ts, xy, win, bank, load, orbit = [t], [(st.x, st.y)], [0], [0.0], [1.0], [False]
+    ts, xy, bank, load, orbit = [t], [(st.x, st.y)], [0.0], [1.0], [False]
     heading = st.heading
-    for k, w in enumerate(windows):
+    for w in windows:
         vehicle.follow(WaypointPath(w.points, speed))
         n = max(0, round((w.t1 - t) / sample_dt))
         for _ in range(n):
@@ -126,7 +125,6 @@ def fly_windows(
             t += sample_dt
             ts.append(t)
             xy.append((st.x, st.y))
-            win.append(k)
             if flown:
                 b, nz = _bank_and_load(vehicle, heading, st.heading, sample_dt)
                 bank.append(b)
@@ -137,7 +135,7 @@ def fly_windows(
         if progress is not None:
             progress(t)
     return Samples(
-        np.array(ts), np.array(xy, dtype=float), np.array(win),
+        np.array(ts), np.array(xy, dtype=float),
         np.array(bank) if flown else None, np.array(load) if flown else None,
         np.array(orbit) if flown else None,
     )  # fmt: skip

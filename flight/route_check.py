@@ -21,6 +21,24 @@ import numpy as np
 MAX_TURN_DEG = 170.0  # a sharper turn (a reversal) is counted as this one
 
 
+def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Distance from ``p`` to the segment a-b, and the projection parameter u along it
+    (0 at a, 1 at b; outside [0, 1] beyond the ends)."""
+    ab = b - a
+    L2 = float(ab @ ab)
+    u = float((p - a) @ ab / L2) if L2 > 0 else 1.0
+    c = a + min(max(u, 0.0), 1.0) * ab
+    return float(np.hypot(*(p - c))), u
+
+
+def without_repeats(points: np.ndarray) -> np.ndarray:
+    """``points`` without consecutive repeats (a vertex where the last one was)."""
+    pts = np.asarray(points, float)
+    keep = np.ones(len(pts), bool)
+    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-9
+    return pts[keep]
+
+
 def turn_angles(points: np.ndarray) -> np.ndarray:
     """The heading change (rad, in [0, pi]) at each vertex; 0 at the first and last."""
     pts = np.asarray(points, float)
@@ -34,10 +52,7 @@ def short_legs(points: np.ndarray, radius: float, slack: float = 0.0
                ) -> list[tuple[int, float, float]]:
     """(leg index, length, length needed) of each leg more than ``slack`` shorter than its
     fillets need."""
-    pts = np.asarray(points, float)
-    keep = np.ones(len(pts), bool)
-    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-9
-    pts = pts[keep]
+    pts = without_repeats(points)
     if len(pts) < 2:
         return []
     a = turn_angles(pts)
@@ -51,8 +66,9 @@ def short_legs(points: np.ndarray, radius: float, slack: float = 0.0
 def flyable_route(points: np.ndarray, radius: float, slack: float = 0.0) -> np.ndarray:
     """``points`` with vertices dropped until no leg is shorter than the turns at its ends
     need (:func:`short_legs`): each time the vertex that ends the first short leg goes (the
-    last one stays, it is where the plan ends). Keeps at least the first and last vertex."""
-    pts = np.asarray(points, float)
+    last one stays, it is where the plan ends). Keeps at least the first and last vertex,
+    and drops repeated vertices first (leg numbers count distinct vertices)."""
+    pts = without_repeats(points)
     while len(pts) > 2:
         short = short_legs(pts, radius, slack)
         if not short:

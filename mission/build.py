@@ -31,8 +31,10 @@ from mission.geo import AltitudeFrame, GeoReference
 from mission.items import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_DO_LAND_START,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RALLY_POINT,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
@@ -244,10 +246,6 @@ def build_mission(
 
 
 # --- fence and rally points (MAV_MISSION_TYPE_FENCE and _RALLY) ---------------------------
-
-MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
-MAV_CMD_NAV_RALLY_POINT = 5100
-
 
 def arena_fence_corners(length: float, width: float, margin_m: float = 0.0) -> np.ndarray:
     """The arena's corners (local m, counter-clockwise from the south-west one), grown by

@@ -259,6 +259,7 @@ def route_problems(args, scenario, route: np.ndarray, speed: float,
     outside the arena when it flies the route (one line each)."""
     from flight.refly import Window, fly_windows
     from flight.route_check import short_legs
+    from ssm.grid import distance_outside
 
     resolve = args.resolve_vehicle  # ssm.build.fly_vehicle, set by the CLI
     if resolve is None or len(route) < 2:
@@ -282,10 +283,7 @@ def route_problems(args, scenario, route: np.ndarray, speed: float,
     if arena is not None:
         length = float(np.hypot(*np.diff(route, axis=0).T).sum())
         flown = fly_windows([Window(0, 0.0, length / speed, route)], fv.make(0), speed, 0.1)
-        x, y = flown.xy[:, 0], flown.xy[:, 1]
-        dx = np.maximum(np.maximum(-x, x - arena[0]), 0.0)
-        dy = np.maximum(np.maximum(-y, y - arena[1]), 0.0)
-        away = np.hypot(dx, dy)
+        away = distance_outside(flown.xy, arena[0], arena[1])
         if (away > 0).mean() > 0.05:
             out.append(f"flown by {who} the route is outside the arena "
                        f"{100 * (away > 0).mean():.0f} % of the time (up to {away.max():.0f} m)")
@@ -340,7 +338,7 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
             meta["arena"] = (float(a["length"]), float(a["width"]))
         if "scenario" in doc:
             meta.update(
-                {k: v for k, v in _scenario_meta(doc["scenario"], {}).items() if k not in meta}
+                {k: v for k, v in _scenario_meta(doc["scenario"]).items() if k not in meta}
             )
     else:
         raise ExportError(f"{src}: no such run folder or plan file")
@@ -361,12 +359,9 @@ def _check_plan(ev: dict[str, Any], where: str) -> dict[str, Any]:
     return {"t": float(ev.get("t", 0.0)), "paths": out, "planned": ev.get("planned")}
 
 
-def _scenario_meta(source: Any, summary: dict[str, Any]) -> dict[str, Any]:
+def _scenario_meta(source: Any) -> dict[str, Any]:
+    """What the scenario file a plan file names says of the mission (its speed and arena)."""
     meta: dict[str, Any] = {}
-    if isinstance(summary.get("speed"), (int, float)):
-        meta["speed"] = float(summary["speed"])
-    if isinstance(summary.get("arena"), dict):
-        meta["arena"] = (float(summary["arena"]["length"]), float(summary["arena"]["width"]))
     if isinstance(source, str) and source and Path(source).is_file():
         from ssm.scenario import load_scenario
 
@@ -393,8 +388,8 @@ def footprint_square(scenario, x: float, y: float) -> list[tuple[float, float]]:
 
 
 def georeference(args: argparse.Namespace, scenario) -> GeoReference:
-    """The arena's georeference: options over the scenario over the default (export notes
-    when it fell back to the default: a mission silently placed there is misplaced)."""
+    """The arena's georeference: options over the scenario over the default (``export``
+    notes when it fell back to the default: a mission silently placed there is misplaced)."""
     d = list(DEFAULT_ORIGIN)
     if scenario is not None:
         a = scenario.arena

@@ -63,6 +63,7 @@ NAV_FENCE_CIRCLE_INCLUSION, NAV_FENCE_CIRCLE_EXCLUSION = 5003, 5004
 NAV_RALLY_POINT = 5100
 DO_REPOSITION = 192
 
+MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4 = 3, 12  # MAV_AUTOPILOT
 LOCATION_ALT_MAX_M = 83000.0  # AP_Common/Location.h: the largest altitude a Location holds
 
 
@@ -85,7 +86,7 @@ class Firmware(enum.Enum):
     @classmethod
     def of_autopilot(cls, mav_autopilot: int) -> Firmware:
         """The rules for a HEARTBEAT's ``autopilot`` (PX4's for MAV_AUTOPILOT_PX4, else ArduPilot's)."""
-        return cls.PX4 if mav_autopilot == 12 else cls.ARDUPILOT
+        return cls.PX4 if mav_autopilot == MAV_AUTOPILOT_PX4 else cls.ARDUPILOT
 
 
 # --- ArduPilot ------------------------------------------------------------------------------

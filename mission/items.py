@@ -45,6 +45,8 @@ MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_CMD_DO_LAND_START = 189
+MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+MAV_CMD_NAV_RALLY_POINT = 5100
 
 # Frames whose x/y are latitude/longitude. The spec asks for the _INT variants in
 # MISSION_ITEM_INT; the float variants are still met in files, and ArduPilot, PX4 and QGC

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.route_check import segment_distance
 from mission.build import EndAction, MissionOptions, build_mission
 from mission.firmware import Firmware
 from mission.geo import AltitudeFrame, GeoReference
@@ -156,7 +157,7 @@ class MavlinkVehicle:
         self._mode: str | None = None  # the mode we last set
         self.height_agl = math.nan  # relative altitude of the last GLOBAL_POSITION_INT, m
         self._pending_fault: VehicleFault | None = None
-        self._guided: np.ndarray | None = None  # the guided path's vertices (k, 2)
+        self._guided: WaypointPath | None = None  # the path guided mode follows
         self._carrot_s = 0.0  # arc length of the carrot along it
         self._sent_carrot: tuple[float, float] | None = None
         self._last_mode: int | None = None
@@ -235,7 +236,7 @@ class MavlinkVehicle:
             if self.mode == "mission":
                 self._send_mission(path)
             else:
-                self._guided = np.asarray(path.points, float)
+                self._guided = path
                 self._carrot_s, self._sent_carrot = 0.0, None
                 if self._mode != "GUIDED":
                     self._start("GUIDED")
@@ -414,26 +415,20 @@ class MavlinkVehicle:
         if self._guided is None:
             return
         st = self._samples[-1] if self._samples else None
-        pts = self._guided
-        cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
+        path = self._guided
+        pts, cum = path.points, path.cumulative_length
         if st is not None:
-            # the aircraft's projection on the path, never moving backwards
+            # the aircraft's projection on the path (the nearest point no further back than
+            # one look-ahead behind the carrot): the carrot never moves backwards
+            here = np.array([st.x, st.y])
             best_s, best_d = self._carrot_s - self.lookahead_m, math.inf
             for k in range(len(pts) - 1):
-                a, b = pts[k], pts[k + 1]
-                seg = cum[k + 1] - cum[k]
-                if seg <= 0:
-                    continue
-                u = min(max(((st.x - a[0]) * (b[0] - a[0]) + (st.y - a[1]) * (b[1] - a[1]))
-                            / (seg * seg), 0.0), 1.0)  # fmt: skip
-                d = math.hypot(st.x - a[0] - u * (b[0] - a[0]), st.y - a[1] - u * (b[1] - a[1]))
-                if d < best_d and cum[k] + u * seg >= self._carrot_s - self.lookahead_m - 1e-9:
-                    best_s, best_d = cum[k] + u * seg, d
-            self._carrot_s = max(self._carrot_s, min(best_s + self.lookahead_m, cum[-1]))
-        k = min(int(np.searchsorted(cum, self._carrot_s, side="right")) - 1, len(pts) - 2)
-        seg = cum[k + 1] - cum[k]
-        u = 0.0 if seg <= 0 else (self._carrot_s - cum[k]) / seg
-        tx, ty = (float(v) for v in pts[k] + u * (pts[k + 1] - pts[k]))
+                d, u = segment_distance(here, pts[k], pts[k + 1])
+                s_k = cum[k] + min(max(u, 0.0), 1.0) * (cum[k + 1] - cum[k])
+                if d < best_d and s_k >= self._carrot_s - self.lookahead_m - 1e-9:
+                    best_s, best_d = s_k, d
+            self._carrot_s = max(self._carrot_s, min(best_s + self.lookahead_m, path.length))
+        tx, ty = (float(v) for v in path.point_at(self._carrot_s)[0])
         sent = self._sent_carrot
         if not force and sent is not None and math.hypot(tx - sent[0], ty - sent[1]) < (
                 0.1 * self.lookahead_m):
@@ -507,9 +502,12 @@ class MavlinkVehicle:
         opts = MissionOptions(frame=self.frame, home_item=bool(self._home_item), takeoff=True,
                               set_speed=False, acceptance_radius_m=self.acceptance_radius_m,
                               include_start=False, end=EndAction.LOITER)  # fmt: skip
-        self.client.upload(build_mission(WaypointPath(pts, max(here.speed, 1.0)), self.geo,
-                                         self.height_m, opts))  # fmt: skip
-        self.client.set_current(1 if self._home_item else 0)
+        try:
+            self.client.upload(build_mission(WaypointPath(pts, max(here.speed, 1.0)), self.geo,
+                                             self.height_m, opts))  # fmt: skip
+            self.client.set_current(1 if self._home_item else 0)
+        except (MissionError, ValueError) as e:
+            raise ConnectionError(f"take-off: {e}") from None
         while True:  # arming is refused until the pre-arm checks pass (GPS, EKF)
             try:
                 self._start("AUTO")

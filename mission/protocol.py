@@ -5,10 +5,12 @@ Implements https://mavlink.io/en/services/mission.html for flight-plan missions
 
 * **Upload**: MISSION_COUNT -> the vehicle pulls each item with MISSION_REQUEST_INT (or
   the deprecated MISSION_REQUEST, which ArduPlane SITL still sends; both are answered with
-  MISSION_ITEM_INT, as the spec says) -> MISSION_ACK. The vehicle drives the transfer, so
-  only MISSION_COUNT and the last item are re-sent on our timeout; a lost request is the
-  vehicle's to repeat. Re-sending middle items would make some vehicles (MAVSDK's
-  MissionRawServer) store them twice.
+  MISSION_ITEM_INT, as the spec says) -> MISSION_ACK. On our timeout we re-send our last
+  message: MISSION_COUNT, or the item last sent (to ArduPilot after an item's timeout, and
+  its INVALID_SEQUENCE answer to an item it has makes us send the next one; to others
+  after the request timeout, since MAVSDK's MissionRawServer stores a re-sent middle item
+  twice). A transfer that times out or that the vehicle cancels is started again, within
+  ``Timeouts.attempts`` and ``Timeouts.budget_s``.
 * **Download**: MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT per item ->
   MISSION_ITEM_INT, closed by our MISSION_ACK; out-of-sequence items are dropped and the
   expected one re-requested.
@@ -17,12 +19,13 @@ Implements https://mavlink.io/en/services/mission.html for flight-plan missions
   STATUSTEXT error).
 
 Timeouts and retries follow the spec's "Timeouts and Retries" section: 1500 ms by default
-(waiting for a request, a count or an ack), 250 ms when waiting for a mission item, at most
-5 retries of a message; any progress resets the retry count. An error MISSION_ACK ends the
-operation with :class:`MissionRejected` naming the MAV_MISSION_RESULT; only
-MAV_MISSION_INVALID_SEQUENCE is not an error ("out-of-sequence messages ... are recoverable";
-ArduPilot answers a repeated item with it). An upload is reported done only after
-MAV_MISSION_ACCEPTED *and* after every item was requested; anything else raises.
+(waiting for a request, a count or an ack), 250 ms when waiting for a mission item, 5
+retries of a message, i.e. an upload gives up after (5 + 1) x 1.5 s without progress; any
+progress resets it. An error MISSION_ACK ends the operation with :class:`MissionRejected`
+naming the MAV_MISSION_RESULT; only MAV_MISSION_INVALID_SEQUENCE is not an error
+("out-of-sequence messages ... are recoverable"; ArduPilot answers a repeated item with
+it). An upload is reported done only after MAV_MISSION_ACCEPTED *and* after every item was
+sent; anything else raises.
 
 The vehicle is found by its HEARTBEAT (an autopilot, i.e. ``autopilot`` !=
 MAV_AUTOPILOT_INVALID); its source system/component become the target of every message.
@@ -38,7 +41,7 @@ from typing import TypeVar
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from mission.firmware import Firmware, first_refusal
+from mission.firmware import FENCE, MISSION, RALLY, Firmware, first_refusal
 from mission.items import (
     AMSL_FRAMES,
     GLOBAL_FRAMES,
@@ -51,9 +54,6 @@ from mission.link import MavLink
 
 T = TypeVar("T")
 
-MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
-FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
-RALLY = mavlink2.MAV_MISSION_TYPE_RALLY
 MISSION_TYPES = {"mission": MISSION, "fence": FENCE, "rally": RALLY}
 ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = mavlink2.MAV_MISSION_INVALID_SEQUENCE
@@ -101,8 +101,9 @@ class Timeouts:
     ``heartbeat_s`` bounds the wait for the vehicle's first HEARTBEAT in
     :meth:`MissionClient.connect`. Beyond the spec, a whole upload that timed out or that
     the vehicle cancelled (its own retries ran out on a lossy link) is started again, up to
-    ``attempts`` times with a backoff doubling from ``backoff_s``, within ``budget_s`` wall
-    seconds from the first MISSION_COUNT.
+    ``attempts`` times with a backoff doubling from ``backoff_s``; no new transfer starts
+    later than ``budget_s`` wall seconds after the first MISSION_COUNT (the one under way
+    may go on to its own no-progress bound).
     """
 
     default_s: float = 1.5
@@ -122,12 +123,6 @@ class Timeouts:
             raise ValueError(f"retries must be an integer in [0, 100]; got {self.retries!r}")
         if not (isinstance(self.attempts, int) and 1 <= self.attempts <= 100):
             raise ValueError(f"attempts must be an integer in [1, 100]; got {self.attempts!r}")
-
-    def operation_bound_s(self, n_items: int) -> float:
-        """Worst case for an operation on ``n_items`` items with no progress lost twice:
-        each message may wait its timeout ``retries + 1`` times."""
-        per_try = max(self.default_s, self.item_s)
-        return (n_items + 2) * (self.retries + 1) * per_try
 
 
 @dataclass(frozen=True)
@@ -273,10 +268,12 @@ class MissionClient:
         ``attempts``, ``backoff_s``, ``budget_s``); :attr:`upload_attempts` says how many
         transfers the upload took. ``mission_type``: MISSION (default), FENCE or RALLY."""
         validate_for_upload(mission, max_items)
+        mission_type = _check_type(mission_type)
+        self.upload_attempts = 0
         v = self.connect()
         if firmware_rules:
             check_firmware_rules(mission, Firmware.of_autopilot(v.autopilot), mission_type)
-        self._type = _check_type(mission_type)
+        self._type = mission_type
         t = self.timeouts
         deadline = time.monotonic() + t.budget_s
         for attempt in range(1, t.attempts + 1):
@@ -307,6 +304,12 @@ class MissionClient:
         sent: set[int] = set()
         pending: int | None = None  # the item we sent last, the one the vehicle is taking
         resent = False  # whether ``pending`` went out again since its request
+        # ArduPilot answers an item it has with INVALID_SEQUENCE, so the pending item can go
+        # out again as soon as an item's timeout passes; MAVSDK's MissionRawServer stores a
+        # re-sent middle item twice, so to others it goes again only after the spec's
+        # timeout for a request
+        ardupilot = v.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+        resend_s = t.item_s if ardupilot else t.default_s
         window = (t.retries + 1) * t.default_s  # how long no progress is tolerated
         give_up = time.monotonic() + window
         self.link.send(m.mission_count_encode(v.system, v.component, n, self._type))
@@ -317,7 +320,7 @@ class MissionClient:
 
         while True:
             # the spec: the sender of the last message re-sends it on its timeout
-            msg = self._wait(self._upload_reply, t.default_s if pending is None else t.item_s)
+            msg = self._wait(self._upload_reply, t.default_s if pending is None else resend_s)
             if msg is None:
                 if time.monotonic() >= give_up - 1e-3:
                     raise self._upload_timeout(sent, n)
@@ -334,20 +337,20 @@ class MissionClient:
                     if not sent:
                         continue  # a stale ack of an earlier operation; still waiting for requests
                     raise MissionProtocolError(
-                        f"vehicle acknowledged the upload after {len(sent)} of {n} items were requested; "
+                        f"vehicle acknowledged the upload after {len(sent)} of {n} items were sent; "
                         "the mission on the vehicle is incomplete"
                     )
                 if msg.type == INVALID_SEQUENCE:
                     # ArduPilot's answer to an item it already has: its request for the next
                     # one was lost, so send that one (it takes any item of the expected seq)
-                    if resent and pending is not None and pending + 1 < n:
+                    if ardupilot and resent and pending is not None and pending + 1 < n:
                         pending, resent = pending + 1, False
                         send_item(pending)
                         sent.add(pending)
                         give_up = time.monotonic() + window
                     continue
                 raise MissionRejected(
-                    "mission upload", msg.type, f" (after {len(sent)} of {n} items were requested)"
+                    "mission upload", msg.type, f" (after {len(sent)} of {n} items were sent)"
                 )
             seq = msg.seq
             if seq >= n:

@@ -95,12 +95,14 @@ def plan_document(
     vehicle_type: int = MAV_TYPE_FIXED_WING,
     fence_polygon: Sequence[tuple[float, float]] | None = None,
     rally_points: Sequence[tuple[float, float, float]] = (),
+    fence_polygons: Sequence[Sequence[tuple[float, float]]] = (),
     ground_station: str = "ssm-cosim",
 ) -> dict[str, Any]:
     """The .plan JSON document of ``mission`` (a dict; see :func:`write_plan`).
 
     ``cruise_speed`` defaults to the first DO_CHANGE_SPEED's speed (else 15 m/s);
-    ``fence_polygon`` is an optional inclusion fence as (lat, lon) vertices.
+    ``fence_polygon`` is an optional inclusion fence as (lat, lon) vertices
+    (``fence_polygons`` several).
     """
     if mission.home is None:
         raise ValueError("a .plan needs plannedHomePosition; this mission has no home")
@@ -112,11 +114,11 @@ def plan_document(
         ]
         cruise_speed = speeds[0] if speeds else 15.0
     polygons = []
-    if fence_polygon is not None:
+    for poly in ([fence_polygon] if fence_polygon is not None else []) + list(fence_polygons):
         polygons.append(
             {
                 "inclusion": True,
-                "polygon": [[float(la), float(lo)] for la, lo in fence_polygon],
+                "polygon": [[float(la), float(lo)] for la, lo in poly],
                 "version": 1,
             }
         )

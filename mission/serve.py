@@ -11,7 +11,8 @@ A ground station (QGroundControl, MAVProxy, Mission Planner, MAVSDK) or
   (:mod:`mission.serve_params`), as a ground station needs before it shows a vehicle;
 * it is the vehicle side of the mission protocol (:class:`mission.vehicle_side.MissionVehicle`);
 * it obeys MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_DO_SET_MODE / SET_MODE (ArduPlane's custom
-  mode numbers: MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15), MAV_CMD_MISSION_START,
+  mode numbers: MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15; with ``--firmware px4``
+  PX4's main/sub modes: MANUAL, AUTO.MISSION, AUTO.LOITER, AUTO.RTL), MAV_CMD_MISSION_START,
   MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_REPOSITION (COMMAND_INT or COMMAND_LONG) and
   SET_POSITION_TARGET_GLOBAL_INT (guided re-targeting).
 
@@ -121,11 +122,18 @@ class ServeConfig:
     system_id: int = 1
     component_id: int = mavlink2.MAV_COMP_ID_AUTOPILOT1
     home_item: bool = True
-    item_timeout_s: float = 0.25  # mission protocol: wait for each uploaded item (spec: 250 ms)
-    retries: int = 5  # mission protocol: re-requests of one item before cancelling (spec: 5)
+    # mission protocol: wait for each uploaded item, and re-requests of one item before
+    # cancelling; None: the firmware's own (FIRMWARE_UPLOAD_TIMING)
+    item_timeout_s: float | None = None
+    retries: int | None = None
     firmware: Firmware = Firmware.ARDUPILOT  # whose mission rules, modes and heartbeat
 
     def __post_init__(self) -> None:
+        timing = FIRMWARE_UPLOAD_TIMING[self.firmware]
+        if self.item_timeout_s is None:
+            object.__setattr__(self, "item_timeout_s", timing[0])
+        if self.retries is None:
+            object.__setattr__(self, "retries", timing[1])
         for name in ("speed", "turn_radius", "speedup", "rate_hz", "item_timeout_s"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -227,7 +235,8 @@ class ServedAircraft:
         self._last_position = (float(x), float(y))
         self.fault: str | None = None
         self.counts = {"messages": 0, "commands": 0, "reached": 0}
-        self.speedup = float(cfg.speedup)  # SIM_SPEEDUP may change it
+        self.speedup = float(cfg.speedup)  # SIM_SPEEDUP may change it (set_speedup)
+        self._clock_base = (0, 0.0)  # (ticks, sim_time) when the speed-up last changed
         self.params = ParameterServer(self)
         self._pending_current = False
 
@@ -260,7 +269,8 @@ class ServedAircraft:
         """Advance the simulation one telemetry period and send the fast telemetry."""
         dt = self.speedup / self.cfg.rate_hz
         self.ticks += 1
-        self.sim_time = self.ticks * dt  # no drift from adding up dt
+        # from the last speed-up change, so that no drift comes from adding up dt
+        self.sim_time = self._clock_base[1] + (self.ticks - self._clock_base[0]) * dt
         if self.armed and self.fault is None:
             try:
                 self.vehicle.advance(dt)
@@ -401,6 +411,11 @@ class ServedAircraft:
                 status,
             )
         )
+
+    def set_speedup(self, speedup: float) -> None:
+        """Run the simulation at ``speedup`` from now on; its clock goes on from here."""
+        self._clock_base = (self.ticks, self.sim_time)
+        self.speedup = float(speedup)
 
     def custom_mode(self) -> int:
         """The HEARTBEAT's custom_mode of our mode, in the emulated firmware's numbers."""
@@ -827,11 +842,8 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
     o = _floats(args.origin, "--origin", 3, 4)
     geo = GeoReference(o[0], o[1], o[2], o[3] if len(o) == 4 else 0.0)
     sx, sy, sc = _floats(args.start, "--start", 3, 3)
-    item_timeout, retries = FIRMWARE_UPLOAD_TIMING[Firmware(args.firmware)]
-    item_timeout = item_timeout if args.item_timeout is None else args.item_timeout
-    retries = retries if args.retries is None else args.retries
-    if not 0 <= retries <= 1000:
-        raise ValueError(f"--retries = {retries} is not allowed; allowed: 0..1000")
+    if args.retries is not None and not 0 <= args.retries <= 1000:
+        raise ValueError(f"--retries = {args.retries} is not allowed; allowed: 0..1000")
     if not 1 <= args.system <= 255:
         raise ValueError(f"--system = {args.system} is not allowed; allowed: 1..255")
     return ServeConfig(
@@ -844,8 +856,8 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
         rate_hz=args.rate,
         system_id=args.system,
         home_item=not (args.no_home_item or args.firmware == Firmware.PX4.value),
-        item_timeout_s=item_timeout,
-        retries=retries,
+        item_timeout_s=args.item_timeout,
+        retries=args.retries,
         firmware=Firmware(args.firmware),
     )
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.guidance import STANDARD_GRAVITY
 from mission.firmware import Firmware
 
 REAL32 = mavlink2.MAV_PARAM_TYPE_REAL32
@@ -69,7 +70,7 @@ class ParameterServer:
         if p.ardupilot == "TRIM_ARSPD_CM":
             return a.cfg.speed if px4 else 100.0 * a.cfg.speed
         if p.ardupilot == "LIM_ROLL_CD":
-            bank = math.degrees(math.atan(a.cfg.speed**2 / (9.80665 * a.cfg.turn_radius)))
+            bank = math.degrees(math.atan(a.cfg.speed**2 / (STANDARD_GRAVITY * a.cfg.turn_radius)))
             return bank if px4 else 100.0 * bank
         if p.ardupilot == "WP_LOITER_RAD":
             params = getattr(a.vehicle, "params", None)
@@ -116,7 +117,7 @@ class ParameterServer:
 
     def _set(self, p: Param, v: float) -> None:
         if p.ardupilot == "SIM_SPEEDUP":
-            self.aircraft.speedup = v
+            self.aircraft.set_speedup(v)
 
     def _send(self, p: Param, index: int) -> None:
         m = self.aircraft.link.mav

@@ -16,8 +16,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
 from mission.firmware import Firmware, stored
-from mission.items import Mission
+from mission.items import GLOBAL_FRAMES, Mission
 from mission.protocol import FENCE, MISSION, RALLY, MissionClient, MissionError, Timeouts
 
 EXIT_SAME, EXIT_DIFFERENT, EXIT_USAGE = 0, 1, 2
@@ -120,7 +122,8 @@ def _client(args) -> tuple[MissionClient, Firmware | None]:
         v = c.connect()
     except (ValueError, MissionError, ConnectionError) as e:
         raise TransferError(str(e)) from None
-    fw = {3: Firmware.ARDUPILOT, 12: Firmware.PX4}.get(v.autopilot)
+    fw = {mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA: Firmware.ARDUPILOT,
+          mavlink2.MAV_AUTOPILOT_PX4: Firmware.PX4}.get(v.autopilot)
     return c, fw
 
 
@@ -146,15 +149,33 @@ def run_upload(args) -> int:
     return _guard(_upload, args)
 
 
+def _for_vehicle(missions: dict[int, Mission], fw: Firmware | None) -> dict[int, Mission]:
+    """The files' missions as the vehicle keeps them: PX4 has no home item 0 (the file's home
+    would become a waypoint it flies), ArduPilot and the others do (as MavlinkVehicle)."""
+    m = missions[MISSION]
+    if fw is Firmware.PX4 and m.home_item:
+        missions = {**missions, MISSION: Mission.from_body(m.body, home=m.home, home_item=False)}
+    return missions
+
+
+def _compare_all(c: MissionClient, missions: dict[int, Mission], fw: Firmware | None
+                 ) -> list[str]:
+    lines = []
+    for mt, m in missions.items():
+        got = c.download(home_item=mt == MISSION and m.home_item, mission_type=mt)
+        lines += compare(m, got, mt, fw)
+    return lines
+
+
 def _upload(args) -> int:
     missions = read_file(args.file)
     c, fw = _client(args)
     with c:
-        lines = []
+        missions = _for_vehicle(missions, fw)
         for mt, m in missions.items():
             c.upload(m, mission_type=mt)
             print(f"uploaded {len(m)} {NAMES[mt]} item(s) in {c.upload_attempts} transfer(s)")
-            lines += compare(m, c.download(home_item=mt == MISSION, mission_type=mt), mt, fw)
+        lines = _compare_all(c, missions, fw)
     return _report(lines, f"{args.file} on {args.connect}")
 
 
@@ -166,9 +187,7 @@ def _diff(args) -> int:
     missions = read_file(args.file)
     c, fw = _client(args)
     with c:
-        lines = []
-        for mt, m in missions.items():
-            lines += compare(m, c.download(home_item=mt == MISSION, mission_type=mt), mt, fw)
+        lines = _compare_all(c, _for_vehicle(missions, fw), fw)
     return _report(lines, f"{args.file} against {args.connect}")
 
 
@@ -185,8 +204,8 @@ def _download(args) -> int:
                             ".waypoints file")
     c, fw = _client(args)
     with c:
-        # ArduPilot's item 0 is its home (MAV_FRAME_GLOBAL); others have none to give
-        m = c.download(home_item=fw is Firmware.ARDUPILOT)
+        # ArduPilot's item 0 is its home (MAV_FRAME_GLOBAL); PX4 has none to give
+        m = c.download(home_item=fw is not Firmware.PX4)
         fence = rally = None
         if args.out.suffix == ".plan":
             fence, rally = _optional(c, FENCE), _optional(c, RALLY)
@@ -194,9 +213,9 @@ def _download(args) -> int:
         m = _with_home(m)
     try:
         if args.out.suffix == ".plan":
-            polygon = [(it.x, it.y) for it in fence.items] if fence and fence.items else None
+            polygons = inclusion_polygons(fence) if fence is not None else []
             points = [(it.x, it.y, it.z) for it in rally.items] if rally else ()
-            write_plan(m, args.out, fence_polygon=polygon, rally_points=points)
+            write_plan(m, args.out, fence_polygons=polygons, rally_points=points)
         else:
             write_wpl(m, args.out)
     except OSError as e:
@@ -205,6 +224,24 @@ def _download(args) -> int:
         f", {len(fence.items)} fence vertex(es)" if fence else "")
         + (f", {len(rally.items)} rally point(s)" if rally else ""))
     return EXIT_SAME
+
+
+def inclusion_polygons(fence: Mission) -> list[list[tuple[float, float]]]:
+    """The inclusion polygons of a downloaded fence: its vertices split by the vertex count
+    each carries in param1 (circles, exclusions and return points: a one-line error)."""
+    from mission.items import MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION as INCLUSION
+
+    polygons, items = [], list(fence.items)
+    while items:
+        n = int(items[0].param1)
+        if items[0].command != INCLUSION or not 3 <= n <= len(items) or any(
+                it.command != INCLUSION or int(it.param1) != n for it in items[:n]):
+            raise TransferError(f"fence item {items[0].seq} (MAV_CMD {items[0].command}, "
+                                f"param1 {items[0].param1:g}) is not allowed; allowed in a "
+                                ".plan: inclusion polygons (MAV_CMD 5001, param1 the vertex count)")
+        polygons.append([(it.x, it.y) for it in items[:n]])
+        items = items[n:]
+    return polygons
 
 
 def _optional(c: MissionClient, mission_type: int) -> Mission | None:
@@ -220,7 +257,7 @@ def _optional(c: MissionClient, mission_type: int) -> Mission | None:
 def _with_home(m: Mission) -> Mission:
     """A planned home for a vehicle that keeps none in its mission (PX4): the first
     positioned item's place at 0 m (a file needs one; the vehicle's own home is its own)."""
-    first = next((it for it in m.items if it.frame in (0, 3, 5, 6, 10, 11)), None)
+    first = next((it for it in m.items if it.frame in GLOBAL_FRAMES), None)
     home = (first.x, first.y, 0.0) if first is not None else (0.0, 0.0, 0.0)
     return Mission(m.items, home=home, home_item=False)
 

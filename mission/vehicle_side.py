@@ -1,4 +1,6 @@
-"""Vehicle side of the MAVLink mission protocol: a small responder that stores one mission.
+"""Vehicle side of the MAVLink mission protocol: a small responder that stores a mission, a
+fence and rally points (MAV_MISSION_TYPE_MISSION, _FENCE, _RALLY), each with its own
+upload in progress, as ArduPilot keeps one protocol per type.
 
 It answers a ground station the way https://mavlink.io/en/services/mission.html asks a
 drone to: it pulls uploads item by item (MISSION_REQUEST_INT, or the deprecated
@@ -32,12 +34,20 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from mission.firmware import ACCEPTED, Firmware, ardupilot_home_item, item_result, stored
+from mission.firmware import (
+    ACCEPTED,
+    FENCE,
+    MISSION,
+    RALLY,
+    Firmware,
+    ardupilot_home_item,
+    item_result,
+    stored,
+)
 from mission.items import GLOBAL_FRAMES, MAX_ITEMS, POSITIONAL_COMMANDS, MissionItem
 from mission.link import MavLink
 
-MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
-TYPES = (MISSION, mavlink2.MAV_MISSION_TYPE_FENCE, mavlink2.MAV_MISSION_TYPE_RALLY)
+TYPES = (MISSION, FENCE, RALLY)
 
 
 @dataclass
@@ -92,10 +102,12 @@ class MissionVehicle:
         self.stored: dict[int, tuple[MissionItem, ...]] = dict.fromkeys(TYPES, ())
         self.current = 0
         self.uploads_completed = 0
-        self._up: _Upload | None = None
+        # the upload in progress per mission type (ArduPilot keeps one protocol per type)
+        self._ups: dict[int, _Upload] = {}
         # (partner, count, time) of the last completed upload: a repeated last item means
         # the ground station missed our MISSION_ACK, so we send it again.
-        self._finished: tuple[tuple[int, int], int, float] | None = None
+        # (partner, mission type, count, time) of the last completed upload
+        self._finished: tuple[tuple[int, int], int, int, float] | None = None
         self._next_heartbeat = 0.0
         self._peers: set[tuple[int, int]] = set()
 
@@ -111,11 +123,7 @@ class MissionVehicle:
         """Handle at most one message (waiting up to ``timeout`` s, less if a timer is due
         sooner) and due timers."""
         self.timers()
-        due = (
-            self._next_heartbeat
-            if self._up is None
-            else min(self._next_heartbeat, self._up.deadline)
-        )
+        due = min([self._next_heartbeat, *(u.deadline for u in self._ups.values())])
         msg = self.link.recv(max(0.0, min(timeout, due - time.monotonic())))
         if msg is not None:
             self.handle(msg)
@@ -124,7 +132,7 @@ class MissionVehicle:
     def next_due(self) -> float:
         """``time.monotonic()`` at which :meth:`timers` has something to do next."""
         due = self._next_heartbeat if self.heartbeat else math.inf
-        return due if self._up is None else min(due, self._up.deadline)
+        return min([due, *(u.deadline for u in self._ups.values())])
 
     def close(self) -> None:
         self.link.close()
@@ -178,12 +186,13 @@ class MissionVehicle:
             )
             if self.mission:
                 self._broadcast_current()
-        up = self._up
-        if up is not None and now >= up.deadline:
+        for mt, up in list(self._ups.items()):
+            if now < up.deadline:
+                continue
             if up.retries_left <= 0:
                 # The spec's idle state after retries run out; the old mission stays.
-                self._ack(up.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
-                self._up = None
+                self._ack(up.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, mt)
+                del self._ups[mt]
             else:
                 up.retries_left -= 1
                 self._request(up, len(up.items))
@@ -213,7 +222,7 @@ class MissionVehicle:
         if kind == "MISSION_COUNT":
             self._on_count(partner, msg.count, mt)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            self._on_item(partner, msg)
+            self._on_item(partner, msg, mt)
         elif kind == "MISSION_REQUEST_LIST":
             self.link.send(
                 self._m.mission_count_encode(partner[0], partner[1], len(self.stored[mt]), mt)
@@ -221,7 +230,7 @@ class MissionVehicle:
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             self._on_download_request(partner, msg.seq, mt)
         elif kind == "MISSION_CLEAR_ALL":
-            self._up = None
+            self._ups.pop(mt, None)
             self.stored[mt] = ()
             if mt == MISSION:
                 self.current = 0
@@ -239,34 +248,32 @@ class MissionVehicle:
                 self.link.send(self._m.statustext_encode(mavlink2.MAV_SEVERITY_ERROR, text))
 
     def _on_count(self, partner: tuple[int, int], count: int, mt: int = MISSION) -> None:
-        up = self._up
-        if (up is not None and up.partner == partner and up.count == count and not up.items
-                and up.mission_type == mt):
+        up = self._ups.get(mt)
+        if up is not None and up.partner == partner and up.count == count and not up.items:
             self._request(up, 0)  # a repeated MISSION_COUNT: our first request was lost
             return
+        self._ups.pop(mt, None)  # a new count restarts this type's upload
         if count > self.max_items:
-            self._up = None
             self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE, mt)
             return
         if count == 0:  # the spec: an empty upload clears the mission
-            self._up = None
             self._store(partner, [], mt)
             return
-        self._up = _Upload(partner, count, mt, retries_left=self.retries)
+        self._ups[mt] = up = _Upload(partner, count, mt, retries_left=self.retries)
         self._finished = None
-        self._request(self._up, 0)
+        self._request(up, 0)
 
-    def _on_item(self, partner: tuple[int, int], msg) -> None:
-        up = self._up
+    def _on_item(self, partner: tuple[int, int], msg, mt: int = MISSION) -> None:
+        up = self._ups.get(mt)
         if up is None or up.partner != partner:
             fin = self._finished
             if (
                 fin is not None
-                and fin[0] == partner
-                and msg.seq == fin[1] - 1
-                and time.monotonic() - fin[2] < 10
+                and fin[:2] == (partner, mt)
+                and msg.seq == fin[2] - 1
+                and time.monotonic() - fin[3] < 10
             ):
-                self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, getattr(msg, "mission_type", 0))
+                self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mt)
             return
         expected = len(up.items)
         if msg.seq != expected:
@@ -280,39 +287,37 @@ class MissionVehicle:
         try:
             item = MissionItem.from_message(msg)
         except ValueError:
-            self._fail(mavlink2.MAV_MISSION_INVALID)
+            self._fail(up, mavlink2.MAV_MISSION_INVALID)
             return
         if item.command in self.reject_commands:
-            self._fail(self.reject_commands[item.command])
+            self._fail(up, self.reject_commands[item.command])
             return
         if self.firmware is not None:
             result = item_result(item, self.firmware, up.mission_type)
             if result != ACCEPTED:
-                self._fail(result)
+                self._fail(up, result)
                 return
             if self.firmware is Firmware.ARDUPILOT:
                 item = stored(item, up.mission_type)
         elif item.command in POSITIONAL_COMMANDS and item.frame not in GLOBAL_FRAMES:
-            self._fail(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
+            self._fail(up, mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
             return
         up.items.append(item)
         up.retries_left = self.retries
         if len(up.items) == up.count:
-            self._up = None
-            self._store(partner, up.items, up.mission_type)
+            del self._ups[mt]
+            self._store(partner, up.items, mt)
         else:
             self._request(up, len(up.items))
 
-    def _fail(self, result: int) -> None:
-        up = self._up
-        assert up is not None
-        self._up = None  # the stored mission is left as it was
+    def _fail(self, up: _Upload, result: int) -> None:
+        del self._ups[up.mission_type]  # the stored mission is left as it was
         self._ack(up.partner, result, up.mission_type)
 
     def _store(self, partner: tuple[int, int], items: list[MissionItem], mt: int = MISSION
                ) -> None:
         self.stored[mt] = tuple(items)
-        self._finished = (partner, len(items), time.monotonic())
+        self._finished = (partner, mt, len(items), time.monotonic())
         self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mt)
         if mt != MISSION:
             return

@@ -97,10 +97,13 @@ def fly_vehicle(
 
     run_kind = scenario.agents.vehicle_kind if scenario is not None else "plan"
     run_vehicle = scenario.agents.vehicle if scenario is not None else "plan file"
-    label = vehicle or (run_vehicle if run_kind in ("dubins", "jsbsim") else "dubins")
+    dubins_options = turn_radius is not None or roll_tau_s is not None
+    label = vehicle or ("dubins" if dubins_options
+                        else run_vehicle if run_kind in ("dubins", "jsbsim") else "dubins")
     kind, _, arg = label.partition(":")
     sources = {"vehicle": "--vehicle" if vehicle else (
         f"the run's agents.vehicle = '{run_vehicle}'" if label == run_vehicle else
+        "--r-c or --roll-tau (a Dubins vehicle)" if dubins_options else
         f"default for a run on '{run_vehicle}' (no turning limit of its own)")}
     aircraft = arg if kind == "jsbsim" else (
         scenario.agents.vehicle_arg if run_kind == "jsbsim" and scenario is not None else "")
@@ -137,25 +140,23 @@ def fly_vehicle(
 
     if kind == "jsbsim":
         from aircraft.jsbsim_vehicle import JSBSimVehicle
-        from aircraft.trim import TrimError
-        from aircraft.turning import measured_turn_radius
 
+        for given, option in ((turn_radius, "--r-c"), (roll_tau_s, "--roll-tau")):
+            if given is not None:
+                raise ConfigError(f"{option} = {given:g} is not allowed with --vehicle "
+                                  f"'{label}'; allowed: with --vehicle dubins (the JSBSim "
+                                  "aircraft turns and rolls as its model does)")
         turb, seed = ((scenario.agents.turbulence, scenario.seed)
                       if scenario is not None and run_kind == "jsbsim" else ("none", 0))
-        try:
-            r_c = measured_turn_radius(aircraft, speed)
-            JSBSimVehicle(aircraft, speed)  # fail here, on bad input, not mid-report
-        except TrimError as exc:
-            raise ConfigError(f"jsbsim:{aircraft} at {speed:g} m/s: {exc}") from None
+        r_c = _measured_turn(aircraft, speed)
         sources["turn_radius_m"] = f"measured steady turn of jsbsim:{aircraft} at {speed:g} m/s"
 
         def make(agent: int = 0):  # the run's seeds: agent i's turbulence is seed * 1000 + i
             return JSBSimVehicle(aircraft, speed, wind=wind, turbulence=turb,
                                  seed=seed * 1000 + agent)
 
-        probe = make()
         return FlyVehicle(label, speed, r_c, bank, make, sources,
-                          probe.params.acceptance_radius, wind)
+                          make().params.acceptance_radius, wind)
 
     from flight.dubins_vehicle import DubinsVehicle
 
@@ -179,13 +180,7 @@ def fly_vehicle(
     elif run_kind == "dubins" and scenario is not None:
         r_c, sources["turn_radius_m"] = scenario.agents.turn_radius, "the run's agents.turn_radius"
     elif aircraft:
-        from aircraft.trim import TrimError
-        from aircraft.turning import measured_turn_radius
-
-        try:
-            r_c = measured_turn_radius(aircraft, speed)
-        except TrimError as exc:
-            raise ConfigError(f"jsbsim:{aircraft} at {speed:g} m/s: {exc}") from None
+        r_c = _measured_turn(aircraft, speed)
         sources["turn_radius_m"] = f"measured steady turn of jsbsim:{aircraft} at {speed:g} m/s"
     else:
         r_c = speed * speed / (STANDARD_GRAVITY * math.tan(math.radians(bank)))
@@ -200,6 +195,18 @@ def fly_vehicle(
     probe = make_dubins()
     return FlyVehicle(label, speed, r_c, bank, make_dubins, sources,
                       probe.params.acceptance_radius, wind)
+
+
+def _measured_turn(aircraft: str, speed: float) -> float:
+    """The aircraft's measured steady-turn radius at ``speed`` (a speed it cannot trim at
+    is bad input, one line)."""
+    from aircraft.trim import TrimError
+    from aircraft.turning import measured_turn_radius
+
+    try:
+        return measured_turn_radius(aircraft, speed)
+    except TrimError as exc:
+        raise ConfigError(f"jsbsim:{aircraft} at {speed:g} m/s: {exc}") from None
 
 
 def check_vehicles(scenario: Scenario) -> None:
@@ -218,7 +225,14 @@ def check_vehicles(scenario: Scenario) -> None:
             except ValueError as exc:
                 raise ConfigError(f"agents.vehicle = '{a.vehicle}': {exc}") from None
     elif a.vehicle_kind == "jsbsim":
-        _jsbsim_vehicles(scenario)[:1]  # trims (a TrimError is bad input)
+        from aircraft.jsbsim_vehicle import JSBSimVehicle
+        from aircraft.trim import TrimError
+
+        try:  # one aircraft trims as well as all of them
+            JSBSimVehicle(a.vehicle_arg, a.speed, wind=a.wind, turbulence=a.turbulence)
+        except TrimError as exc:
+            raise ConfigError(f"agents.speed = {a.speed} with agents.vehicle = '{a.vehicle}': "
+                              f"{exc}") from None
 
 
 def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:

@@ -162,3 +162,12 @@ def grid_for(scenario) -> Grid:
     """The grid of a :class:`ssm.scenario.Scenario`."""
     a = scenario.arena
     return Grid(a.nx, a.ny, a.cell_size, scenario.sensor.k)
+
+
+def distance_outside(xy: np.ndarray, length: float, width: float) -> np.ndarray:
+    """How far each position (n, 2) is outside the arena [0, length] x [0, width] (m; 0
+    inside or on its edge)."""
+    x, y = xy[..., 0], xy[..., 1]
+    dx = np.maximum(np.maximum(-x, x - length), 0.0)
+    dy = np.maximum(np.maximum(-y, y - width), 0.0)
+    return np.hypot(dx, dy)

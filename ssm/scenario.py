@@ -303,7 +303,8 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
 
 
 def _document(raw: dict[str, Any]) -> str:
-    # TOML has no NaN or infinity but an infinite comm_range may come from Python
+    # an infinite comm_range (TOML's inf) goes out as Infinity, which is not strict JSON but
+    # what Python's json reads back; default=str covers values a Python caller passed in
     return json.dumps(raw, sort_keys=True, default=str)
 
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ssm.belief import ProbabilityMaps, TargetTracks, degrade_function
-from ssm.grid import Grid, grid_for
+from ssm.grid import Grid, distance_outside, grid_for
 from ssm.planners import KnownTarget, Plan, PlanningState, make_planner
 from ssm.planners.base import timed_plan
 from ssm.recording import EventLog, TraceWriter, timing_stats, write_json
@@ -388,9 +388,7 @@ class MissionLoop:
     def _summary_tail(self, wall_time: float) -> dict[str, Any]:
         log = self.log
         xy = self.track_hist[1 : self.step_index + 1]
-        g = self.grid
-        outside = ((xy[..., 0] < 0) | (xy[..., 0] > g.length) | (xy[..., 1] < 0)
-                   | (xy[..., 1] > g.width))  # fmt: skip
+        outside = distance_outside(xy, self.grid.length, self.grid.width) > 0
         return {
             # the share of steps each agent flew outside the arena (sensing there is clamped
             # to the edge cells, ssm/grid.py; the flyability check does not clamp)

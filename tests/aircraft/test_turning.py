@@ -118,3 +118,16 @@ def test_on_a_crosswind_leg_both_crab_by_asin_w_over_v(square_plan):
     assert math.remainder(nose_j - course_j, 360.0) == pytest.approx(crab, abs=2.0)
     assert math.degrees(dv.state.heading) == pytest.approx(90.0, abs=0.5)
     assert math.degrees(dv.air_heading) - 90.0 == pytest.approx(crab, abs=0.5)
+
+
+def test_dubins_options_on_a_jsbsim_run_fly_a_dubins_model_and_are_refused_with_jsbsim(
+        aerosonde_run):
+    from ssm.validation import ConfigError
+
+    inp = load_input(aerosonde_run)
+    fv = fly_vehicle(inp.scenario, inp.speed, turn_radius=30.0)
+    assert (fv.label, fv.turn_radius_m) == ("dubins", 30.0)
+    assert fv.bank_limit_deg == pytest.approx(45.0)  # still the Aerosonde's limit
+    with pytest.raises(ConfigError, match="--r-c = 30 is not allowed with --vehicle "
+                                          "'jsbsim:aerosonde'"):
+        fly_vehicle(inp.scenario, inp.speed, "jsbsim:aerosonde", turn_radius=30.0)

@@ -84,11 +84,9 @@ def test_probability_mass_coverage_when_the_plan_gives_a_map(tmp_path):
     prob[24, 24] = 0.3  # never under a footprint
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10.0, 42.0], [90.0, 42.0]]],
                                  "prob_map": prob.tolist()})
-    inp = load_input(plan)
-    for w in inp.windows:
-        w.prob_map = inp.prob_map
-    cov = assess(inp, dubins(5.0))["agents"][0]["coverage"]
-    assert cov["timed_mass_fraction"] == pytest.approx(1.0)
+    rep = assess(load_input(plan), dubins(5.0))
+    assert rep["coverage_measure"] == "cells and probability mass"
+    assert rep["agents"][0]["coverage"]["timed_mass_fraction"] == pytest.approx(1.0)
 
 
 def test_a_monitoring_visit_outside_a_tight_corner_is_missed_only_with_a_large_radius(
@@ -201,7 +199,11 @@ def test_a_folder_that_is_not_a_run_says_what_was_expected(tmp_path):
      ({"speed": 0.0, "paths": [[[0, 0], [1, 1]]]}, "speed = 0.0 is not allowed"),
      ({"paths": [[[0, 0], [1, 1]]]}, "no 'speed' and 'paths'"),
      ({"speed": 20.0, "paths": [[0, 1, 2]]}, r"paths\[0\] is not allowed"),
-     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "arena": {"length": 1}}, "arena needs")],
+     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "arena": {"length": 1}}, "arena needs"),
+     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "headings": 5}, "headings = 5"),
+     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "headings": ["a"]}, "headings"),
+     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "dt": 1e308}, r"dt = 1e\+308"),
+     ({"speed": 20.0, "paths": [[[0, 0], [1, 1]]], "prob_map": [1, 2]}, "prob_map has 2")],
 )
 def test_bad_plan_files_are_refused_with_one_line(tmp_path, data, message):
     with pytest.raises(ConfigError, match=message):

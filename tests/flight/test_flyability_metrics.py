@@ -40,7 +40,7 @@ def along(points, pauses=None, t0=0.0, speed=V, dt=DT):
 
 def samples(ts, xy, bank_deg=0.0):
     n = len(ts)
-    return Samples(ts, xy, np.zeros(n, int), np.full(n, np.radians(bank_deg)),
+    return Samples(ts, xy, np.full(n, np.radians(bank_deg)),
                    np.full(n, 1.0 / np.cos(np.radians(bank_deg))))
 
 
@@ -150,3 +150,10 @@ def test_thresholds_from_the_command_line():
                      ("outside_arena=a,b", "two numbers")]:
         with pytest.raises(ValueError, match=why):
             Thresholds().with_text(bad)
+
+
+def test_a_plan_to_stay_put_has_nothing_to_reach():
+    w = Window(0, 0.0, 2.0, np.array([[50.0, 50.0], [50.0, 50.0]]))
+    ts = np.arange(0, 41) * DT
+    pr = plan_progress(w, ts, np.full((41, 2), 50.0), V, reach=5.0)
+    assert len(pr.planned_arrival) == 0 and np.isnan(pr.cross_track).all()

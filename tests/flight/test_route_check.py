@@ -40,3 +40,13 @@ def test_a_route_is_made_flyable_by_dropping_the_vertices_of_its_short_legs():
     assert (out[0] == zigzag[0]).all() and (out[-1] == zigzag[-1]).all()
     assert len(out) < len(zigzag)
     assert flyable_route(zigzag, 0.1).tolist() == zigzag.tolist()  # nothing to drop
+
+
+def test_repeated_vertices_do_not_shift_which_vertex_is_dropped():
+    from flight.route_check import flyable_route
+
+    pts = np.array([[0, 0], [0, 0], [100, 0], [105, 5], [200, 0], [300, 0]], float)
+    out = flyable_route(pts, 20.0)
+    assert short_legs(out, 20.0) == []
+    assert [100.0, 0.0] in out.tolist() and [105.0, 5.0] not in out.tolist()
+    assert len(out) == len(np.unique(out, axis=0))

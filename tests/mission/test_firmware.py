@@ -34,6 +34,11 @@ RESULTS = ("INVALID_PARAM1", "INVALID_PARAM4", "INVALID_PARAM5_X", "INVALID_PARA
 
 
 def test_constants_are_mavlinks():
+    assert (fw.MISSION, fw.FENCE, fw.RALLY) == (
+        mavlink2.MAV_MISSION_TYPE_MISSION, mavlink2.MAV_MISSION_TYPE_FENCE,
+        mavlink2.MAV_MISSION_TYPE_RALLY)
+    assert (fw.MAV_AUTOPILOT_ARDUPILOTMEGA, fw.MAV_AUTOPILOT_PX4) == (
+        mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink2.MAV_AUTOPILOT_PX4)
     for name in COMMANDS:
         assert getattr(fw, name) == getattr(mavlink2, f"MAV_CMD_{name}"), name
     for name in RESULTS:

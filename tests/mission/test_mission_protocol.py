@@ -156,7 +156,7 @@ def test_acceptance_before_all_items_is_not_success(client):
     m = small_mission()
     with (
         ScriptedVehicle(client.link.local_address[1], ack_early),
-        pytest.raises(MissionProtocolError, match=f"after 3 of {len(m)} items were requested"),
+        pytest.raises(MissionProtocolError, match=f"after 3 of {len(m)} items were sent"),
     ):
         client.upload(m)
 

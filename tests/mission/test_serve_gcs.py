@@ -72,6 +72,12 @@ def test_parameters_can_be_listed_read_and_set_where_they_mean_something(gcs):
     echo = collect(link, ["PARAM_VALUE"], 0.5)["PARAM_VALUE"]
     assert echo and echo[0].param_id == "SIM_SPEEDUP" and echo[0].param_value == 5.0
     assert 3.5 < clock_rate(link) < 6.5
+    # ... and its clock goes on from where it was, it does not jump (nor run back when slowed)
+    before = collect(link, ["GLOBAL_POSITION_INT"], 0.3)["GLOBAL_POSITION_INT"][-1].time_boot_ms
+    link.send(m.param_set_encode(1, 1, b"SIM_SPEEDUP", 1.0, mavlink2.MAV_PARAM_TYPE_REAL32))
+    after = [g.time_boot_ms for g in collect(link, ["GLOBAL_POSITION_INT"], 0.5)[
+        "GLOBAL_POSITION_INT"]]
+    assert before <= after[0] <= before + 1000 and after == sorted(after)
     # a read-only one is refused as ArduPilot refuses it; an unknown one gets no answer
     link.send(m.param_set_encode(1, 1, b"TRIM_ARSPD_CM", 900.0, mavlink2.MAV_PARAM_TYPE_REAL32))
     got = collect(link, ["PARAM_VALUE", "STATUSTEXT"], 0.5)

@@ -168,7 +168,7 @@ def test_the_closed_loop_flies_arduplane_sitl(tmp_path, sitl, mode):
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
     xy = np.array([[float(r["agent0_x"]), float(r["agent0_y"])] for r in rows])
-    flown = Samples(t, xy, np.zeros(len(t), int))
+    flown = Samples(t, xy)
     planned = fly_planned(inp.windows, inp.speed, inp.dt)
     m = agent_metrics(inp.windows, planned, flown, inp.grid, inp.speed,
                       Tolerances(reach_m=50.0))  # fmt: skip

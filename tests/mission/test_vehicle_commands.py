@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import socket
+import time
 
 import numpy as np
 import pytest
@@ -29,7 +31,7 @@ from ssm.vehicle import WaypointPath
 @pytest.fixture
 def served(tmp_path):
     """ssm serve (ArduPilot) listening on TCP; its connection string."""
-    with __import__("socket").socket() as s:
+    with socket.socket() as s:
         s.bind((LOCALHOST, 0))
         port = s.getsockname()[1]
     proc = start_serve(f"tcpin:{LOCALHOST}:{port}",
@@ -120,3 +122,79 @@ def test_the_client_uploads_a_fence_to_serve_and_reads_it_back(served):
         assert len(c.download(home_item=True)) == 0  # the mission is untouched
         c.clear(mission_type=FENCE)
         assert len(c.download(mission_type=FENCE)) == 0
+
+
+def test_to_px4_the_files_home_is_not_sent_as_a_waypoint(tmp_path, capsys):
+    with socket.socket() as s:
+        s.bind((LOCALHOST, 0))
+        port = s.getsockname()[1]
+    proc = start_serve(f"tcpin:{LOCALHOST}:{port}", "--firmware", "px4")
+    try:
+        m = hundred_item_mission(seed=6)
+        wpl = write_wpl(m, tmp_path / "m.waypoints")  # a WPL always carries a home line
+        conn = f"tcp:{LOCALHOST}:{port}"
+        assert main(["upload", str(wpl), "--connect", conn]) == 0
+        assert "uploaded 99 mission item(s)" in capsys.readouterr().out
+        assert main(["diff", str(wpl), "--connect", conn]) == 0
+        with MissionClient(conn, timeouts=Timeouts(heartbeat_s=10.0)) as c:
+            on_board = c.download(home_item=False)
+        assert on_board.items[0].command == m.items[1].command  # the take-off, not home
+    finally:
+        stop_process(proc)
+
+
+def test_a_fence_upload_does_not_disturb_a_mission_upload_in_progress(served):
+    """ArduPilot keeps one protocol per mission type: a fence's MISSION_COUNT in the middle
+    of a mission upload starts a fence upload and leaves the mission's going on."""
+    m = build_mission(WaypointPath(np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), 15.0),
+                      GEO, 80.0)  # fmt: skip
+    fence = build_fence(GEO, arena_fence_corners(400.0, 400.0, 10.0))
+    with MissionClient(served, timeouts=Timeouts(heartbeat_s=10.0)) as c:
+        v = c.connect()
+        link, mav = c.link, c.link.mav
+        requests = []
+
+        def wait_request(mt):
+            end = time.monotonic() + 5
+            while time.monotonic() < end:
+                msg = link.recv(0.1)
+                if (msg is not None and msg.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT")
+                        and msg.mission_type == mt):
+                    requests.append((mt, msg.seq))
+                    return msg.seq
+            raise AssertionError(f"no request of type {mt}")
+
+        link.send(mav.mission_count_encode(v.system, v.component, len(m), 0))
+        seq = wait_request(0)
+        link.send(m.items[seq].encode_int(mav, v.system, v.component, seq, 0, 0))
+        link.send(mav.mission_count_encode(v.system, v.component, len(fence), FENCE))
+        for k in range(len(fence)):  # the fence goes up whole ...
+            seq = wait_request(FENCE)
+            assert seq == k
+            link.send(fence.items[seq].encode_int(mav, v.system, v.component, seq, 0, FENCE))
+        seq = wait_request(0)  # ... and the mission carries on where it was
+        assert seq == 1
+        while True:
+            link.send(m.items[seq].encode_int(mav, v.system, v.component, seq, 0, 0))
+            if seq == len(m) - 1:
+                break
+            seq = wait_request(0)
+        time.sleep(0.3)
+        assert len(c.download(home_item=True)) == len(m)
+        assert len(c.download(mission_type=FENCE)) == len(fence)
+
+
+def test_a_downloaded_fence_splits_into_its_polygons_by_their_vertex_counts():
+    from mission.build import fence_mission
+    from mission.vehicle_commands import TransferError, inclusion_polygons
+
+    a = [(47.0, 8.0), (47.0, 8.1), (47.1, 8.1)]
+    b = [(46.0, 7.0), (46.0, 7.1), (46.1, 7.1), (46.1, 7.0)]
+    fence = fence_mission([a, b])
+    got = inclusion_polygons(fence)
+    assert [len(p) for p in got] == [3, 4]
+    assert got[1][2] == pytest.approx(b[2])
+    broken = fence_mission([b])
+    broken = broken.__class__(broken.items[:3], home=None, home_item=False)  # 3 of 4 vertices
+    with pytest.raises(TransferError, match=r"fence item 0 .* param1 4"):
+        inclusion_polygons(broken)
