@@ -27,7 +27,9 @@
   until the autopilot's pre-arm checks pass, and the mission clock starts once it is at
   height (all within ``takeoff_timeout_s`` of wall time). The first ``follow`` switches the
   autopilot to AUTO (or GUIDED) and arms it if it is not yet.
-* **Failures.** A plan the autopilot rejects, a lost link or a dead clock end the mission
+* **Failures.** An upload that times out or is cancelled is started again for up to 15 s
+  (:data:`LOOP_TIMEOUTS`; the autopilot flies its previous plan meanwhile). A plan the
+  autopilot rejects, a lost link or a dead clock end the mission
   through :class:`ssm.vehicle.VehicleFault` at the next ``advance`` (kinds
   ``"mission_upload"``, ``"command_rejected"``, ``"link_lost"``); a mission upload that failed
   is never taken as flown.
@@ -61,6 +63,10 @@ ARDUPLANE_MODES = {"AUTO": 10, "GUIDED": 15, "LOITER": 12, "RTL": 11}
 PX4_MODES = {"AUTO": (4 << 16) | (4 << 24), "GUIDED": (4 << 16) | (3 << 24)}
 _BASE_CUSTOM = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 _CLOCK_RESOLUTION_S = 5e-4  # time_boot_ms is whole milliseconds
+# The loop's uploads: the spec's timeouts, and a failed transfer started again for at most
+# 15 s (wall) -- the autopilot flies its previous plan meanwhile, and a plan that cannot get
+# through in that time is a fault, not a stall of the mission
+LOOP_TIMEOUTS = Timeouts(budget_s=15.0)
 
 
 def strip_prefix(connection: str) -> str:
@@ -146,7 +152,7 @@ class MavlinkVehicle:
         self.takeoff_timeout_s = float(takeoff_timeout_s)
         self.stall_timeout_s = float(stall_timeout_s)
         self.connection = strip_prefix(connection)
-        self.client = MissionClient(self.connection, timeouts=timeouts or Timeouts())
+        self.client = MissionClient(self.connection, timeouts=timeouts or LOOP_TIMEOUTS)
         self.link = self.client.link
         self.link.listeners.append(self._on_message)
         self._home_item = home_item
