@@ -220,9 +220,11 @@ def agent_metrics(
     m_plan = m_timed = 0.0
     has_mass = any(w.prob_map is not None for w in windows)
     mon_planned = mon_missed = 0
+    p_cells: set[int] = set()  # every cell the planned footprint covered
     for w in windows:
         sel = (planned.t[ps] >= w.t0 - 1e-9) & (planned.t[ps] <= w.t1 + 1e-9)
         visits = first_visits(grid, planned.t[ps][sel], planned.xy[ps][sel])
+        p_cells.update(visits)  # the windows tile the mission: their union is its cells
         for c, tp in visits.items():
             hit = visited_within(f_times.get(c), tp, tol.visit_tolerance_s)
             n_plan += 1
@@ -234,7 +236,6 @@ def agent_metrics(
             if c in visits:
                 mon_planned += 1
                 mon_missed += not visited_within(f_times.get(c), visits[c], tol.visit_tolerance_s)
-    p_cells = set(first_visits(grid, planned.t[ps], planned.xy[ps]))
     f_cells = set(f_times)
     coverage = {
         "planned_visits": n_plan,
