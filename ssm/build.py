@@ -248,6 +248,27 @@ def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:
     return None
 
 
+
+
+def planning_turn_radius(scenario: Scenario) -> float:
+    """The turning radius the planners plan their routes at (m; 0: the agile path model):
+    planner.path_radius if given, else the vehicle's minimum turning radius, from the same
+    source as ``ssm fly`` (a Dubins vehicle's agents.turn_radius, a JSBSim aircraft's
+    measured steady turn at agents.speed). Planning wider turns, to leave the guidance room,
+    measured worse (D63)."""
+    p = scenario.planner
+    if p.path_model != "vehicle":
+        return 0.0
+    if p.path_radius is not None:
+        return float(p.path_radius)
+    a = scenario.agents
+    if a.vehicle_kind == "jsbsim":
+        return _measured_turn(a.vehicle_arg, a.speed)
+    if a.vehicle_kind == "dubins":
+        return a.turn_radius
+    return 0.0  # a vehicle that turns on the spot: its own path model is the agile one
+
+
 def flyability_warnings(scenario: Scenario) -> list[str]:
     """One line for each way the scenario's aircraft will not fly what the planners plan
     (they plan for a vehicle that turns on the spot, thesis section 3.2.1)."""

@@ -45,6 +45,7 @@ METRICS = (
     "replans",
     "first_detection_s",
     "sim_time_s",
+    "outside_arena_fraction",  # of the steps, averaged over the agents
 )
 TIMINGS = (
     "planning_time_s.mean",
@@ -497,7 +498,11 @@ def load_experiment(path: str | Path) -> Experiment:
 def flatten_summary(summary: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """The deterministic metrics and the timings of one run's summary, as flat dicts."""
     flat = _flatten(summary)
-    return ({k: flat.get(k) for k in METRICS}, {k: flat.get(k) for k in TIMINGS})
+    metrics = {k: flat.get(k) for k in METRICS}
+    outside = metrics["outside_arena_fraction"]
+    if isinstance(outside, list):
+        metrics["outside_arena_fraction"] = sum(outside) / len(outside) if outside else None
+    return metrics, {k: flat.get(k) for k in TIMINGS}
 
 
 def iter_labels(exp: Experiment, dim: str) -> Iterator[Any]:

@@ -111,6 +111,8 @@ class PlannerConfig:
     horizon: float  # T, s
     replan_period: float  # T_p, s
     params: tuple[tuple[str, Any], ...] = ()  # planner-specific settings, validated by it
+    path_model: str = "agile"  # "agile" (the thesis's, turns on the spot) or "vehicle" (D63)
+    path_radius: float | None = None  # the vehicle path model's turning radius override, m
 
     def param(self, key: str, default: Any = None) -> Any:
         return dict(self.params).get(key, default)
@@ -216,6 +218,11 @@ _PLANNER_COMMON = {
     "name": Field(string, "greedy"),
     "horizon": Field(_POSITIVE, 10.0),
     "replan_period": Field(_POSITIVE, 5.0),
+    "path_model": Field(choice("agile", "vehicle"), None, "the planners' routes: 'agile' "
+                        "(turns on the spot, the thesis's) or 'vehicle' (curves the vehicle "
+                        "can fly); default 'vehicle' when the vehicle has a turning limit"),
+    "path_radius": Field(number(0.0, 100_000.0, lo_open=True), None, "the turning radius the "
+                         "vehicle path model plans at, m (default the vehicle's own)"),
 }
 _BELIEF = {"loss_threshold": Field(number(0.0, 1.0, hi_open=True), 0.05)}
 _OUTPUT = {"figures": Field(boolean, True), "trace": Field(boolean, True)}
@@ -289,7 +296,8 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
         # V_t not positive, or T_x = h / (V_t dT) below one step: one-line ConfigError
         crossing_steps(arena.cell_size, targets.speed, time.dt)
     planner = PlannerConfig(
-        common["name"], common["horizon"], common["replan_period"], tuple(sorted(params.items()))
+        common["name"], common["horizon"], common["replan_period"], tuple(sorted(params.items())),
+        _path_model(common, agents, targets.kind, planner_raw), common["path_radius"],
     )
     belief = BeliefConfig(**read_table(top["belief"], _BELIEF, "belief"))
     output = OutputConfig(**read_table(top["output"], _OUTPUT, "output"))
@@ -300,6 +308,32 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     )
     _check_consistency(scenario)
     return scenario
+
+
+def _path_model(common: dict[str, Any], agents: AgentConfig, targets: str,
+                raw: dict[str, Any]) -> str:
+    """planner.path_model, its default resolved: 'vehicle' when the planner can plan curves
+    (random targets) and the vehicle has a turning limit (Dubins or JSBSim), else 'agile'.
+    'vehicle' for a vehicle without a turning limit (kinematic, or an autopilot over MAVLink)
+    plans at planner.path_radius, or as the agile model when none is given (radius 0)."""
+    from ssm.planners import CURVE_PLANNERS
+
+    name, given = common["name"], common["path_model"]
+    turning = agents.vehicle_kind in ("dubins", "jsbsim")
+    curves = name in CURVE_PLANNERS and targets == "random"
+    if given is None:
+        return "vehicle" if turning and curves else "agile"
+    if given == "vehicle":
+        if not curves:
+            raise ConfigError(
+                f"planner.path_model = 'vehicle' is not available for planner.name = '{name}' "
+                f"with targets.kind = '{targets}' yet; allowed: 'agile', or random targets "
+                f"with a planner among {', '.join(CURVE_PLANNERS)}")
+    elif "path_radius" in raw:
+        raise ConfigError(
+            f"planner.path_radius = {describe(common['path_radius'])} with planner.path_model = "
+            "'agile' is not used; allowed: planner.path_model = 'vehicle', or no path_radius")
+    return given
 
 
 def _document(raw: dict[str, Any]) -> str:

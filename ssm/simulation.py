@@ -376,6 +376,8 @@ class MissionLoop:
             "source": s.source,
             "planner": s.planner.name,
             "vehicle": s.agents.vehicle,
+            "path_model": s.planner.path_model,
+            "path_radius_m": _path_radius(s),
             "seed": _seed_repr(self.seed),
             "status": self.status,
             "error": self.error,
@@ -730,6 +732,13 @@ def _detecting_agent(grid: Grid, cell: int, agent_cells: np.ndarray) -> int:
     """The first agent whose footprint contains ``cell`` (-1 if none)."""
     hits = np.flatnonzero(np.all(np.abs(grid.ij(agent_cells) - grid.ij(cell)) <= grid.k, axis=1))
     return int(hits[0]) if len(hits) else -1
+
+
+def _path_radius(scenario: Scenario) -> float:
+    """The turning radius the planners planned at (0: agile; D63)."""
+    from ssm.build import planning_turn_radius
+
+    return planning_turn_radius(scenario)
 
 
 def _seed_repr(seed: int | np.random.SeedSequence) -> Any:

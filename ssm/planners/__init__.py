@@ -105,17 +105,29 @@ def _params(scenario) -> dict:
     return dict(scenario.planner.params)
 
 
+def _turn_radius(scenario) -> float:
+    """The vehicle path model's turning radius (0: agile), resolved by the composition
+    root (a JSBSim aircraft's is measured)."""
+    if scenario.planner.path_model != "vehicle":
+        return 0.0
+    from ssm.build import planning_turn_radius
+
+    return planning_turn_radius(scenario)
+
+
 def _fsoa(scenario, grid, rng):
     from ssm.planners.policies import FSOAPlanner
 
-    return FSOAPlanner(_schedule(_params(scenario)), scenario.belief.loss_threshold, rng)
+    return FSOAPlanner(_schedule(_params(scenario)), scenario.belief.loss_threshold, rng,
+                       turn_radius=_turn_radius(scenario))
 
 
 def _reactive(scenario, grid, rng):
     from ssm.planners.policies import ReactivePlanner
 
     p = _params(scenario)
-    return ReactivePlanner(_schedule(p), scenario.belief.loss_threshold, rng, p["samples"])
+    return ReactivePlanner(_schedule(p), scenario.belief.loss_threshold, rng, p["samples"],
+                           turn_radius=_turn_radius(scenario))
 
 
 def _hybrid(scenario, grid, rng):
@@ -126,7 +138,8 @@ def _hybrid(scenario, grid, rng):
     samples = samples * levels if len(samples) == 1 else samples
     inner = Schedule(p["inner_iterations"], p["t_start"], p["t_end"])
     return HybridPlanner(_schedule(p), scenario.belief.loss_threshold, rng, levels,
-                         tuple(samples), inner, p["estimator"], p["start_iterations"])
+                         tuple(samples), inner, p["estimator"], p["start_iterations"],
+                         turn_radius=_turn_radius(scenario))
 
 
 # The team planners plan for either kind of target; their annealing effort and temperature
@@ -172,7 +185,8 @@ def _cooperative(scenario, grid, rng):
     from ssm.planners.cooperative import CooperativePlanner
 
     return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],
-                              p["independent_start"], p["warm_start"], independent, restarts)
+                              p["independent_start"], p["warm_start"], independent, restarts,
+                              turn_radius=_turn_radius(scenario))
 
 
 def _noncooperative(scenario, grid, rng):
@@ -186,8 +200,9 @@ def _noncooperative(scenario, grid, rng):
     from ssm.planners.policies import ReactivePlanner
 
     p = _params(scenario)
-    thr = scenario.belief.loss_threshold
-    return NonCooperativePlanner(lambda: ReactivePlanner(schedule, thr, rng, p["samples"]))
+    thr, r = scenario.belief.loss_threshold, _turn_radius(scenario)
+    return NonCooperativePlanner(lambda: ReactivePlanner(schedule, thr, rng, p["samples"],
+                                                         turn_radius=r))
 
 
 def _dynamic(scenario, grid, rng):
@@ -346,6 +361,8 @@ def check_planner_targets(name: str, kind: str) -> None:
         )
 
 
+# The planners that can plan with the vehicle path model (D63): those of random targets.
+CURVE_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative")
 COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
 TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 

@@ -47,7 +47,7 @@ class CooperativePlanner(JointMemory):
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
                  samples: int = 16, independent_start: bool = True,
                  warm_start: bool = True, independent: Schedule | None = None,
-                 restarts: int = 1) -> None:
+                 restarts: int = 1, turn_radius: float = 0.0) -> None:
         self.schedule = schedule
         self.independent = schedule if independent is None else independent
         self.loss_threshold = loss_threshold
@@ -56,10 +56,12 @@ class CooperativePlanner(JointMemory):
         self.independent_start = independent_start
         self.warm_start = warm_start
         self.restarts = checked_restarts(restarts)
+        self.turn_radius = turn_radius  # > 0: the vehicle path model (D63)
 
     def plan(self, state: PlanningState) -> Plan:
         agents = tuple(range(state.n_agents))
-        model = PlanModel.from_state(state, self.loss_threshold, agents=agents)
+        model = PlanModel.from_state(state, self.loss_threshold, agents=agents,
+                                     turn_radius=self.turn_radius)
         rng = np.random.default_rng(state_seed(state, self.salt))
         kernels.seed(int(rng.integers(2**31 - 1)))
         mode = REACTIVE if model.n_known else FSOA
@@ -81,7 +83,7 @@ class CooperativePlanner(JointMemory):
                 1.0, model.cand_x, model.cand_y, model.cand_kind, model.xs, model.ys, 0,
                 model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu,
                 model.covered0, model.bstar, model.cumb, model.ti, model.tj, model.anchor0,
-                model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms))
+                model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms, model.ths, model.rc))
         seqs = [best[a, : n[a]].copy() for a in agents]
         self.remember(state, model, seqs)
         plan = joint_plan(model, seqs, float(value), state.speed, self.name)
@@ -106,7 +108,7 @@ def joint_plan(model: PlanModel, seqs: list[np.ndarray], value: float, speed: fl
                name: str) -> Plan:
     paths, cells, monitors = [], [], []
     for a, seq in enumerate(seqs):
-        pts, kinds, _ = model.vertices_from(seq, model.xs[a], model.ys[a])
+        pts, kinds, _ = model.vertices_from(seq, model.xs[a], model.ys[a], model.ths[a])
         start = [[model.xs[a], model.ys[a]]]
         points = np.vstack([start, pts]) if len(pts) else np.array(start * 2)
         paths.append(WaypointPath(points, speed))

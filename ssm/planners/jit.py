@@ -21,7 +21,7 @@ from pathlib import Path
 from numba import config, njit
 
 HERE = Path(__file__).resolve().parent
-KERNEL_SOURCES = (HERE / "kernels.py", HERE / "evasive_kernels.py")
+KERNEL_SOURCES = (HERE / "kernels.py", HERE / "evasive_kernels.py", HERE / "curve_kernels.py")
 PREFIX = "ssm-kernels-"
 
 

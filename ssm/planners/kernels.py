@@ -27,6 +27,7 @@ import numpy as np
 from numba import types
 from numba.typed import Dict
 
+from ssm.planners.curve_kernels import CURVE, course_at, curve_capacity, fly_curve, reach
 from ssm.planners.jit import kernel
 
 SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
@@ -54,6 +55,16 @@ def _cell(x, y, h, nx, ny):
     i = min(max(i, 0), nx - 1)
     j = min(max(j, 0), ny - 1)
     return i, j
+
+
+@kernel
+def _cell_of(x, y, h, nx, ny, rc):
+    """The vehicle's cell: :func:`_cell` for the agile path model (rc = 0); for the vehicle
+    path model (rc > 0) the cell it is really over, which may lie outside the grid (its
+    footprint then covers only the grid's cells within k of it, or none)."""
+    if rc <= 0.0:
+        return _cell(x, y, h, nx, ny)
+    return math.floor(x / h), math.floor(y / h)
 
 
 @kernel
@@ -195,7 +206,7 @@ def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap):
 
 @kernel
 def fsoa_sum_joint(x0, y0, vx, vy, start, n, u0, H, step, h, nx, ny, k, pu, covered0, bstar,
-                   cumb, ti, tj, anchor0, q0, found_t, n_found):
+                   cumb, ti, tj, anchor0, q0, found_t, n_found, rc=0.0):
     """Expected sum of rewards over steps u0+1..H of the joint FSOA in which agent a flies
     the polyline from (x0[a], y0[a]) through ``v[a, start[a]:n[a]]`` (Algorithm 2, and the
     joint fixed paths of section 6.2.2; exact under the planning model). Agents share the
@@ -221,7 +232,7 @@ def fsoa_sum_joint(x0, y0, vx, vy, start, n, u0, H, step, h, nx, ny, k, pu, cove
     for u in range(u0 + 1, H + 1):
         for a in range(m):
             px[a], py[a], seg[a] = _advance(px[a], py[a], seg[a], vx[a], vy[a], n[a], step)
-            ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+            ci[a], cj[a] = _cell_of(px[a], py[a], h, nx, ny, rc)
             mass = _sweep(ci[a], cj[a], k, nx, ny, covered, pu)
             total += mass * _cum(cumb, H - u + 1)
         for lam in range(n_known):
@@ -333,7 +344,7 @@ def _branch_on_loss(px, py, seg, bx, by, bkind, bcand, nb, lost, alive, mon_x, m
 
 @kernel
 def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, pu, covered0,
-                       bstar, cumb, ti, tj, anchor0, alive0, uniforms):
+                       bstar, cumb, ti, tj, anchor0, alive0, uniforms, rc, cand_x, cand_y):
     """Mean over the rollouts (rows of ``uniforms``) of the sum of rewards over steps 1..H of
     the joint heuristic reactive policy: agent a flies base trajectory ``v[a, :n[a]]`` and
     reacts by Algorithm 4 to its *own* observations only (a loss it observed, or a belief
@@ -347,13 +358,19 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     Rollouts whose check outcomes have agreed so far are in the same state, so they are
     flown once, as a group that splits where their outcomes part (docs/decisions.md D48).
     Each rollout's sum is still built by the same additions, and the mean adds them in
-    rollout order, so the value is the per-rollout one bit for bit."""
+    rollout order, so the value is the per-rollout one bit for bit.
+
+    With the vehicle path model (turning radius ``rc`` > 0) the routes are dense curves
+    (:mod:`ssm.planners.curve_kernels`) and a route re-planned on a loss is flown as a curve
+    from the vehicle's pose then (through its vertices' cells, ``cand_x``, ``cand_y``)."""
     m = x0.shape[0]
     n_known = ti.shape[0]
     m_roll = uniforms.shape[0]
     if m_roll == 0:
         raise ValueError("the reactive value needs at least one rollout")
     cap = max(2 * np.max(n) + 2 * H + 8, 16)
+    if rc > 0.0:
+        cap = curve_capacity(np.max(n) + 2 * H + 8, H * step, rc)
     # each agent's original monitoring sequence (for its complement)
     mon_x = np.empty((m, cap))
     mon_y = np.empty((m, cap))
@@ -373,6 +390,10 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     c1y = np.empty(cap)
     c1k = np.empty(cap, dtype=np.int64)
     c1c = np.empty(cap, dtype=np.int64)
+    r1x = np.empty(cap if rc > 0.0 else 1)  # the vertices of a route to fly as a curve again
+    r1y = np.empty(cap if rc > 0.0 else 1)
+    r1k = np.empty(cap if rc > 0.0 else 1, dtype=np.int64)
+    r1c = np.empty(cap if rc > 0.0 else 1, dtype=np.int64)
     lost = np.zeros((m, n_known), dtype=np.bool_)
     reacts = np.zeros(m, dtype=np.bool_)
     q = np.zeros(n_known)
@@ -396,7 +417,7 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
         for a in range(m):
             px0[a], py0[a], seg0[a] = _advance(px0[a], py0[a], seg0[a], vx[a], vy[a], n[a],
                                                step)
-            ci[a], cj[a] = _cell(px0[a], py0[a], h, nx, ny)
+            ci[a], cj[a] = _cell_of(px0[a], py0[a], h, nx, ny, rc)
             base_x[u, a], base_y[u, a], base_seg[u, a] = px0[a], py0[a], seg0[a]
             for jj in range(max(0, cj[a] - k), min(ny, cj[a] + k + 1)):
                 for ii in range(max(0, ci[a] - k), min(nx, ci[a] + k + 1)):
@@ -457,19 +478,19 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
         for u in range(g_u[g], H + 1):
             if moved:  # a group split off at this step's checks
                 for a in range(m):
-                    ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+                    ci[a], cj[a] = _cell_of(px[a], py[a], h, nx, ny, rc)
                 moved = False
             else:
                 if on_base:
                     for a in range(m):
                         px[a], py[a], seg[a] = base_x[u, a], base_y[u, a], base_seg[u, a]
-                        ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+                        ci[a], cj[a] = _cell_of(px[a], py[a], h, nx, ny, rc)
                     total += search_add[u]
                 else:
                     for a in range(m):
                         px[a], py[a], seg[a] = _advance(px[a], py[a], seg[a], bx[a], by[a],
                                                         nb[a], step)
-                        ci[a], cj[a] = _cell(px[a], py[a], h, nx, ny)
+                        ci[a], cj[a] = _cell_of(px[a], py[a], h, nx, ny, rc)
                         mass = _sweep(ci[a], cj[a], k, nx, ny, covered, pu)
                         total += mass * _cum(cumb, H - u + 1)
                 if hi - lo > 1:  # the group splits where its members' check outcomes part
@@ -535,10 +556,15 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                                      n_mon[a], c1x, c1y, c1k, c1c)
                 if m1 < 0:  # eq. 4.9 between equal routes: keep chi^r
                     continue
+                if rc > 0.0:
+                    m1 = _recurve(px[a], py[a], course_at(px[a], py[a], seg[a], bx[a], by[a],
+                                                          nb[a], 0.0),
+                                  rc, reach(k, h, rc), (H - u) * step, c1x, c1y, c1k, c1c, m1,
+                                  r1x, r1y, r1k, r1c, cand_x, cand_y, ti, tj, h)
                 for lam in range(n_known):
                     q[lam] = 1.0 if alive[lam] else 0.0
                 v_r = fsoa_sum_joint(px, py, bx, by, seg, nb, u, H, step, h, nx, ny, k, pu,
-                                     covered, bstar, cumb, ti, tj, anchor, q, no_found, 0)
+                                     covered, bstar, cumb, ti, tj, anchor, q, no_found, 0, rc)
                 for b2 in range(m):  # the same joint state with agent a on chi^rsc
                     t_start[b2] = seg[b2]
                     t_n[b2] = nb[b2]
@@ -551,7 +577,8 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 t_start[a] = 0
                 t_n[a] = m1
                 v_s = fsoa_sum_joint(px, py, tx, ty, t_start, t_n, u, H, step, h, nx, ny, k,
-                                     pu, covered, bstar, cumb, ti, tj, anchor, q, no_found, 0)
+                                     pu, covered, bstar, cumb, ti, tj, anchor, q, no_found, 0,
+                                     rc)
                 if v_s > v_r:  # eq. 4.9
                     for s in range(m1):
                         bx[a, s] = c1x[s]
@@ -633,7 +660,7 @@ def _copy_group(g, f, m, on_base, g_x, g_y, g_kind, g_cand, g_nb, g_px, g_py, g_
 
 @kernel
 def first_event(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered, bstar, ti, tj,
-                anchor, alive, found_t, n_found, uniforms):
+                anchor, alive, found_t, n_found, uniforms, rc=0.0):
     """Fly ``v[:n]`` from step u0 until the first branching event (hybrid policy, eq. 4.14):
     a detection (probability min(m(u), 1)), a re-detection or a loss, all outcomes of that
     step included. ``covered``, ``anchor``, ``alive`` and ``found_t`` are updated in place to
@@ -645,7 +672,7 @@ def first_event(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered, bstar
     draw = 0
     for u in range(u0 + 1, H + 1):
         px, py, seg = _advance(px, py, seg, vx, vy, n, step)
-        ci, cj = _cell(px, py, h, nx, ny)
+        ci, cj = _cell_of(px, py, h, nx, ny, rc)
         mass = _sweep(ci, cj, k, nx, ny, covered, pu)
         event = False
         if mass > 0.0:
@@ -734,10 +761,11 @@ def mutate_joint(seqs, n, cap, n_cand):
 @kernel
 def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h, nx, ny,
                    k, pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t, n_found,
-                   uniforms):
+                   uniforms, th0, rc):
     """Objective of a joint plan (agent a's candidate sequence ``seqs[a, :n[a]]``): mode 0
     the FSOA value (Algorithm 2), mode 1 the heuristic reactive value (eq. 4.16); per step
-    (divided by H - u0)."""
+    (divided by H - u0). ``rc`` > 0: each agent flies its route as the curve of turning
+    radius ``rc`` from its course ``th0[a]`` (the vehicle path model)."""
     if mode == 1 and (u0 != 0 or n_found != 0):
         raise ValueError("the reactive value is defined from the planning state at t_i only")
     m = n.shape[0]
@@ -751,23 +779,62 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
     for a in range(m):  # each agent's path as :meth:`PlanModel.vertices` builds it alone
         nv[a] = build_path(seqs[a], n[a], cand_x, cand_y, cand_kind, alive, x0[a], y0[a], need,
                            vx[a], vy[a], vk[a], vc[a], 2 * n[a] + 2 * H + 8)
+    if rc > 0.0:
+        vx, vy, vk, vc = _curves(x0, y0, th0, rc, reach(k, h, rc), need, vx, vy, vk, vc, nv)
     if mode == 0:
         q = np.zeros(ti.shape[0])
         for lam in range(ti.shape[0]):
             q[lam] = 1.0 if alive[lam] else 0.0
         s = fsoa_sum_joint(x0, y0, vx, vy, np.zeros(m, dtype=np.int64), nv, u0, H, step, h,
                            nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, q, found_t,
-                           n_found)
+                           n_found, rc)
     else:
         s = reactive_sum_joint(x0, y0, vx, vy, vk, vc, nv, H, step, h, nx, ny, k, pu, covered,
-                               bstar, cumb, ti, tj, anchor, alive, uniforms)
+                               bstar, cumb, ti, tj, anchor, alive, uniforms, rc, cand_x,
+                               cand_y)
     return s / (H - u0)
+
+
+@kernel
+def _curves(x0, y0, th0, rc, rho, need, vx, vy, vk, vc, nv):
+    """Every agent's route ``v[a, :nv[a]]`` flown as a curve of radius ``rc`` (``nv`` is
+    updated to the curves' point counts)."""
+    m = nv.shape[0]
+    cap = curve_capacity(vx.shape[1], need, rc)
+    cx = np.empty((m, cap))
+    cy = np.empty((m, cap))
+    ck = np.empty((m, cap), dtype=np.int64)
+    cc = np.empty((m, cap), dtype=np.int64)
+    for a in range(m):
+        nv[a] = fly_curve(x0[a], y0[a], th0[a], rc, vx[a], vy[a], vk[a], vc[a], nv[a], cx[a],
+                          cy[a], ck[a], cc[a], cap, rho, need)
+    return cx, cy, ck, cc
+
+
+@kernel
+def _recurve(px, py, th, rc, rho, need, bx, by, bk, bc, nb, tx, ty, tk, tc, cand_x, cand_y,
+             ti, tj, h):
+    """Route ``b[:nb]`` in place as the curve of radius ``rc`` from pose (px, py, th)
+    through its planned vertices, aimed at their cells' centres again (a monitoring
+    vertex's x_hat, a search vertex's candidate; the points an earlier curve added are
+    dropped); ``t`` is scratch. Returns the new count."""
+    w = 0
+    for s in range(nb):
+        if bc[s] == CURVE:
+            continue
+        tx[w], ty[w], tk[w], tc[w] = bx[s], by[s], bk[s], bc[s]
+        if bk[s] >= 0:
+            tx[w], ty[w] = (ti[bk[s]] + 0.5) * h, (tj[bk[s]] + 0.5) * h
+        elif bc[s] >= 0:
+            tx[w], ty[w] = cand_x[bc[s]], cand_y[bc[s]]
+        w += 1
+    return fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, bx.shape[0], rho, need)
 
 
 @kernel
 def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, cand_y,
                  cand_kind, x0, y0, u0, H, step, h, nx, ny, k, pu, covered, bstar, cumb, ti,
-                 tj, anchor, alive, found_t, n_found, uniforms):
+                 tj, anchor, alive, found_t, n_found, uniforms, th0, rc):
     """Simulated annealing over joint plans (Algorithm 5 with the joint mutation of section
     6.2.4) with a geometric temperature schedule from ``t_start`` to ``t_end``; returns the
     best joint plan seen, its lengths and its value (never worse than ``seqs0``)."""
@@ -778,7 +845,7 @@ def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, 
     copy_plan(cur, n_cur, seqs0, n0)
     v_cur = evaluate_joint(mode, cur, n_cur, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h,
                            nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t,
-                           n_found, uniforms)
+                           n_found, uniforms, th0, rc)
     best = cur.copy()
     n_best = n_cur.copy()
     v_best = v_cur
@@ -794,7 +861,7 @@ def anneal_joint(mode, seqs0, n0, cap, iterations, t_start, t_end, k_b, cand_x, 
         if not found:
             v = evaluate_joint(mode, trial, n_trial, cand_x, cand_y, cand_kind, x0, y0, u0, H,
                                step, h, nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor,
-                               alive, found_t, n_found, uniforms)
+                               alive, found_t, n_found, uniforms, th0, rc)
             store(memo, key, v)
         if accept(v, v_cur, k_b, temperature(t_start, t_end, it, iterations)):
             copy_plan(cur, n_cur, trial, n_trial)
@@ -896,19 +963,22 @@ def accept(v, v_cur, k_b, temp):
 
 @kernel
 def evaluate(mode, seq, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step, h, nx, ny, k,
-             pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t, n_found, uniforms):
-    """:func:`evaluate_joint` for one agent's sequence ``seq[:n]`` from (x0, y0)."""
+             pu, covered, bstar, cumb, ti, tj, anchor, alive, found_t, n_found, uniforms,
+             th0=0.0, rc=0.0):
+    """:func:`evaluate_joint` for one agent's sequence ``seq[:n]`` from (x0, y0) on course
+    ``th0``."""
     seqs = np.empty((1, max(n, 1)), dtype=np.int64)
     seqs[0, :n] = seq[:n]
     return evaluate_joint(mode, seqs, np.array([n]), cand_x, cand_y, cand_kind, np.array([x0]),
                           np.array([y0]), u0, H, step, h, nx, ny, k, pu, covered, bstar, cumb,
-                          ti, tj, anchor, alive, found_t, n_found, uniforms)
+                          ti, tj, anchor, alive, found_t, n_found, uniforms, np.array([th0]),
+                          rc)
 
 
 @kernel
 def anneal(mode, seq0, n0, cap, iterations, t_start, t_end, k_b, cand_x, cand_y, cand_kind,
            x0, y0, u0, H, step, h, nx, ny, k, pu, covered, bstar, cumb, ti, tj, anchor, alive,
-           found_t, n_found, uniforms):
+           found_t, n_found, uniforms, th0=0.0, rc=0.0):
     """:func:`anneal_joint` for one agent (Algorithm 5); returns (sequence, length, value)."""
     seqs = np.empty((1, cap), dtype=np.int64)
     seqs[0, :n0] = seq0[:n0]
@@ -916,5 +986,5 @@ def anneal(mode, seq0, n0, cap, iterations, t_start, t_end, k_b, cand_x, cand_y,
                                    k_b, cand_x, cand_y, cand_kind, np.array([x0]),
                                    np.array([y0]), u0, H, step, h, nx, ny, k, pu, covered,
                                    bstar, cumb, ti, tj, anchor, alive, found_t, n_found,
-                                   uniforms)
+                                   uniforms, np.array([th0]), rc)
     return best[0], n_best[0], v

@@ -45,12 +45,17 @@ class PlanModel:
     y0: float
     xs: np.ndarray | None = None  # every planned agent's position (joint plans, chapter 6)
     ys: np.ndarray | None = None
+    th0: float = 0.0  # the (first) planning agent's course, rad
+    ths: np.ndarray | None = None  # every planned agent's course
+    rc: float = 0.0  # turning radius of the vehicle path model (m); 0: agile (the thesis's)
 
     @classmethod
     def from_state(cls, state: PlanningState, loss_threshold: float, agent: int = 0,
-                   agents: tuple[int, ...] | None = None) -> PlanModel:
+                   agents: tuple[int, ...] | None = None, turn_radius: float = 0.0
+                   ) -> PlanModel:
         """The model for ``agent`` alone, or for the joint plan of ``agents``: then the
-        current footprints of all of them count as sensed."""
+        current footprints of all of them count as sensed. ``turn_radius`` > 0: the vehicle
+        path model, routes flown as curves of that radius from the agents' courses (D63)."""
         grid = state.grid
         group = (agent,) if agents is None else tuple(agents)
         H = state.horizon_steps
@@ -62,6 +67,7 @@ class PlanModel:
         bstar = np.where(d >= loss_threshold, d, 0.0)
         cumb = np.concatenate(([0.0], np.cumsum(bstar)))
         pos = np.ascontiguousarray(state.positions[list(group)], dtype=float)
+        heads = np.ascontiguousarray(np.asarray(state.headings, dtype=float)[list(group)])
         x0, y0 = float(pos[0, 0]), float(pos[0, 1])
         covered = np.zeros(grid.n_cells, dtype=bool)
         for px, py in pos:
@@ -81,6 +87,7 @@ class PlanModel:
             cand_x=np.ascontiguousarray(centres[:, 0]), cand_y=np.ascontiguousarray(centres[:, 1]),
             cand_kind=kinds.astype(np.int64), cand_cell=cand_cell, x0=x0, y0=y0,
             xs=np.ascontiguousarray(pos[:, 0]), ys=np.ascontiguousarray(pos[:, 1]),
+            th0=float(heads[0]), ths=heads, rc=float(turn_radius),
         )
 
     @property
@@ -93,7 +100,8 @@ class PlanModel:
         from dataclasses import replace
 
         return replace(self, x0=float(self.xs[a]), y0=float(self.ys[a]),
-                       xs=self.xs[a:a + 1].copy(), ys=self.ys[a:a + 1].copy())
+                       xs=self.xs[a:a + 1].copy(), ys=self.ys[a:a + 1].copy(),
+                       th0=float(self.ths[a]), ths=self.ths[a:a + 1].copy())
 
     def joint_value(self, seqs: list[np.ndarray], mode: int,
                     uniforms: np.ndarray | None = None) -> float:
@@ -105,7 +113,7 @@ class PlanModel:
             mode, packed, n, self.cand_x, self.cand_y, self.cand_kind, self.xs, self.ys, 0,
             self.H, self.step, self.h, self.nx, self.ny, self.k, self.pu, self.covered0,
             self.bstar, self.cumb, self.ti, self.tj, self.anchor0, self.alive0,
-            np.zeros(1, dtype=np.int64), 0, u))
+            np.zeros(1, dtype=np.int64), 0, u, self.ths, self.rc))
 
     @property
     def n_known(self) -> int:
@@ -130,7 +138,7 @@ class PlanModel:
         return float(kernels.evaluate(
             mode, seq, len(seq), self.cand_x, self.cand_y, self.cand_kind, x0, y0, u0, H,
             step, h, nx, ny, k, pu, cov, bstar, cumb, ti, tj, anchor, alive,
-            np.zeros(1, dtype=np.int64), 0, u))
+            np.zeros(1, dtype=np.int64), 0, u, self.th0, self.rc))
 
     def _uniforms_for(self, mode: int, uniforms: np.ndarray | None) -> np.ndarray:
         if mode == 0:
@@ -151,15 +159,9 @@ class PlanModel:
 
     def vertices(self, seq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The flown vertices of ``seq`` (complement included): points (k, 2), kinds and
-        candidate indices."""
-        seq = np.ascontiguousarray(seq, dtype=np.int64)
-        cap = 2 * len(seq) + 2 * self.H + 8
-        vx, vy = np.empty(cap), np.empty(cap)
-        vk, vc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-        m = kernels.build_path(seq, len(seq), self.cand_x, self.cand_y, self.cand_kind,
-                               self.alive0, self.x0, self.y0, self.H * self.step, vx, vy, vk,
-                               vc)
-        return np.column_stack([vx[:m], vy[:m]]), vk[:m].copy(), vc[:m].copy()
+        candidate indices; with the vehicle path model the points of its curve, those the
+        turns add having candidate index ``curve_kernels.CURVE``."""
+        return route(self, seq, self.x0, self.y0, self.th0, self.alive0, self.H * self.step)
 
     def monitoring_candidates(self) -> np.ndarray:
         return np.flatnonzero(self.cand_kind >= 0)
@@ -173,12 +175,11 @@ class PlanModel:
         hits = np.flatnonzero((self.cand_cell == cell) & (self.cand_kind < 0))
         return int(hits[0]) if len(hits) else None
 
-    def vertices_from(self, seq: np.ndarray, x: float, y: float
+    def vertices_from(self, seq: np.ndarray, x: float, y: float, th: float = 0.0
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`vertices` for a sequence flown from (x, y) (another planned agent)."""
-        from dataclasses import replace
-
-        return replace(self, x0=float(x), y0=float(y)).vertices(seq)
+        """:meth:`vertices` for a sequence flown from (x, y) on course ``th`` (another
+        planned agent)."""
+        return route(self, seq, float(x), float(y), float(th), self.alive0, self.H * self.step)
 
     def nearest_tour(self, allowed: np.ndarray | None = None) -> np.ndarray:
         """A cheap first base trajectory: nearest unvisited candidate next (among
@@ -187,6 +188,28 @@ class PlanModel:
         mask[np.arange(self.n_cand) if allowed is None else allowed] = True
         return kernels.nearest_tour(self.cand_x, self.cand_y, mask, self.x0, self.y0,
                                     self.H * self.step, 64)
+
+
+def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
+          alive: np.ndarray, need: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The route of ``seq`` flown from (x, y, th), at least ``need`` metres when the
+    complement rule can make it so: points (k, 2), kinds and candidate indices."""
+    from ssm.planners import curve_kernels
+
+    seq = np.ascontiguousarray(seq, dtype=np.int64)
+    cap = 2 * len(seq) + 2 * model.H + 8
+    vx, vy = np.empty(cap), np.empty(cap)
+    vk, vc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
+    m = kernels.build_path(seq, len(seq), model.cand_x, model.cand_y, model.cand_kind, alive,
+                           x, y, need, vx, vy, vk, vc)
+    if model.rc > 0.0:
+        out = curve_kernels.curve_capacity(m, need, model.rc)
+        cx, cy = np.empty(out), np.empty(out)
+        ck, cc = np.empty(out, dtype=np.int64), np.empty(out, dtype=np.int64)
+        m = curve_kernels.fly_curve(x, y, th, model.rc, vx, vy, vk, vc, m, cx, cy, ck, cc, out,
+                                    curve_kernels.reach(model.k, model.h, model.rc), need)
+        vx, vy, vk, vc = cx, cy, ck, cc
+    return np.column_stack([vx[:m], vy[:m]]), vk[:m].copy(), vc[:m].copy()
 
 
 def pack(seqs: list[np.ndarray], cap: int | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -18,7 +18,8 @@ import numpy as np
 
 from ssm.planners import kernels
 from ssm.planners.base import Plan, PlanningState
-from ssm.planners.model import PlanModel
+from ssm.planners.curve_kernels import course_at
+from ssm.planners.model import PlanModel, route
 from ssm.vehicle import WaypointPath
 
 FSOA, REACTIVE = 0, 1
@@ -62,16 +63,17 @@ class AnnealingPlanner:
     name = "fsoa"
 
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
-                 samples: int = 1) -> None:
+                 samples: int = 1, turn_radius: float = 0.0) -> None:
         self.schedule = schedule
         self.loss_threshold = loss_threshold
         self.rng = rng
         self.samples = samples
+        self.turn_radius = turn_radius  # > 0: the vehicle path model (D63)
 
     def plan(self, state: PlanningState) -> Plan:
         if state.n_agents != 1:
             raise ValueError(f"the {self.name} planner plans for one agent; got {state.n_agents}")
-        model = PlanModel.from_state(state, self.loss_threshold)
+        model = PlanModel.from_state(state, self.loss_threshold, turn_radius=self.turn_radius)
         kernels.seed(int(self.rng.integers(2**31 - 1)))
         seq, value = self.search(model, self.first_trajectory(model, state.time))
         self._previous = (state.time, model, seq)
@@ -136,7 +138,7 @@ def anneal_root(model: PlanModel, seq0: np.ndarray, mode: int, schedule: Schedul
         schedule.t_end, 1.0, model.cand_x, model.cand_y, model.cand_kind, model.x0, model.y0,
         0, model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu,
         model.covered0, model.bstar, model.cumb, model.ti, model.tj, model.anchor0,
-        model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)
+        model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms, model.th0, model.rc)
     return best[:n].copy(), float(v)
 
 
@@ -172,14 +174,15 @@ class BranchState:
     alive: np.ndarray
     found: np.ndarray
     n_found: int
+    th: float = 0.0  # the course (the vehicle path model flies its curves from it)
 
     def copy(self) -> BranchState:
         return BranchState(self.x, self.y, self.u, self.covered.copy(), self.anchor.copy(),
-                           self.alive.copy(), self.found.copy(), self.n_found)
+                           self.alive.copy(), self.found.copy(), self.n_found, self.th)
 
     def key(self) -> tuple:
         """Everything the FSOA value from this state depends on (with the model), exactly."""
-        return (self.x, self.y, self.u, self.n_found, self.covered.tobytes(),
+        return (self.x, self.y, self.th, self.u, self.n_found, self.covered.tobytes(),
                 self.anchor.tobytes(), self.alive.tobytes(),
                 self.found[:self.n_found].tobytes())
 
@@ -193,8 +196,9 @@ class HybridPlanner(AnnealingPlanner):
 
     def __init__(self, schedule: Schedule, loss_threshold: float, rng: np.random.Generator,
                  levels: int, samples: tuple[int, ...], inner: Schedule,
-                 estimator: str = "difference", start_iterations: int = 3000) -> None:
-        super().__init__(schedule, loss_threshold, rng)
+                 estimator: str = "difference", start_iterations: int = 3000,
+                 turn_radius: float = 0.0) -> None:
+        super().__init__(schedule, loss_threshold, rng, turn_radius=turn_radius)
         self.levels = levels
         self.branch_samples = samples
         self.inner = inner
@@ -207,7 +211,7 @@ class HybridPlanner(AnnealingPlanner):
         fsoa = Schedule(self.start_iterations, self.schedule.t_start, self.schedule.t_end)
         seq0, _ = anneal_root(model, seq0, FSOA, fsoa, model.no_uniforms())
         root = BranchState(model.x0, model.y0, 0, model.covered0, model.anchor0,
-                           model.alive0, np.zeros(model.H + 1, dtype=np.int64), 0)
+                           model.alive0, np.zeros(model.H + 1, dtype=np.int64), 0, model.th0)
         draws = model.H * (model.n_known + 1) + 1
         fixed = self.rng.random((self.branch_samples[0], draws))  # common random numbers
 
@@ -251,12 +255,9 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
     of the re-plans of a default plan) and its re-plan is not annealed again; the value kept
     is the best seen from any start, so it is still >= V_f(chi_x^r) (docs/decisions.md D23d)."""
     H, u0 = model.H, state.u
-    seq = np.ascontiguousarray(seq, dtype=np.int64)
-    cap = 2 * len(seq) + 2 * H + 8
-    vx, vy = np.empty(cap), np.empty(cap)
-    vk, vc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-    m = kernels.build_path(seq, len(seq), model.cand_x, model.cand_y, model.cand_kind,
-                           state.alive, state.x, state.y, (H - u0) * model.step, vx, vy, vk, vc)
+    pts, _, vc = route(model, seq, state.x, state.y, state.th, state.alive,
+                       (H - u0) * model.step)
+    vx, vy, m = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), len(pts)
     draws = H * (model.n_known + 1) + 1
     total = 0.0
     n_samples = samples[level]
@@ -266,12 +267,13 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
         t_x, hind, px, py, seg, nf = kernels.first_event(
             b.x, b.y, vx, vy, m, u0, H, model.step, model.h, model.nx, model.ny, model.k,
             model.pu, b.covered, model.bstar, model.ti, model.tj, b.anchor, b.alive, b.found,
-            b.n_found, u)
+            b.n_found, u, model.rc)
         if t_x >= H:  # no event: no re-planning gain; the direct mean counts the hindsight
             if not control_variate:
                 total += hind / (H - u0)
             continue
         b.x, b.y, b.u, b.n_found = px, py, t_x, nf
+        b.th = course_at(px, py, seg, vx, vy, m, b.th) if model.rc > 0.0 else b.th
         rest = vc[seg:m]
         rest = rest[rest >= 0][:CAPACITY]
         if len(rest) == 0:
@@ -300,7 +302,7 @@ def fsoa_value_from(model: PlanModel, b: BranchState, seq: np.ndarray) -> float:
         FSOA, seq, len(seq), model.cand_x, model.cand_y, model.cand_kind, b.x, b.y, b.u,
         model.H, model.step, model.h, model.nx, model.ny, model.k, model.pu, b.covered,
         model.bstar, model.cumb, model.ti, model.tj, b.anchor, b.alive, b.found, b.n_found,
-        np.zeros((1, 1))))
+        np.zeros((1, 1)), b.th, model.rc))
 
 
 def _replanned_value(model: PlanModel, b: BranchState, rest: np.ndarray, v_rest: float,
@@ -324,7 +326,8 @@ def _best_fsoa(model: PlanModel, b: BranchState, seq0: np.ndarray, inner: Schedu
         FSOA, seq0, len(seq0), CAPACITY, inner.iterations, inner.t_start, inner.t_end, 1.0,
         model.cand_x, model.cand_y, model.cand_kind, b.x, b.y, b.u, model.H, model.step,
         model.h, model.nx, model.ny, model.k, model.pu, b.covered, model.bstar, model.cumb,
-        model.ti, model.tj, b.anchor, b.alive, b.found, b.n_found, np.zeros((1, 1)))
+        model.ti, model.tj, b.anchor, b.alive, b.found, b.n_found, np.zeros((1, 1)), b.th,
+        model.rc)
     return float(v)
 
 

@@ -155,7 +155,7 @@ def _rollout_sum(model: PlanModel, seqs: list[np.ndarray], uniforms: np.ndarray)
     return kernels.reactive_sum_joint(
         model.xs, model.ys, vx, vy, vk, vc, nv, H, model.step, model.h, model.nx, model.ny,
         model.k, model.pu, model.covered0, model.bstar, model.cumb, model.ti, model.tj,
-        model.anchor0, model.alive0, uniforms)
+        model.anchor0, model.alive0, uniforms, 0.0, model.cand_x, model.cand_y)
 
 
 @pytest.mark.parametrize(("seed", "agents"), [(4, 1), (6, 3), (9, 2), (12, 5)])
@@ -523,7 +523,8 @@ def test_value_memo_leaves_the_annealing_unchanged(agents):
         mode, seqs0, n0, 48, sch.iterations, sch.t_start, sch.t_end, 1.0, model.cand_x,
         model.cand_y, model.cand_kind, model.xs, model.ys, 0, model.H, model.step, model.h,
         model.nx, model.ny, model.k, model.pu, model.covered0, model.bstar, model.cumb,
-        model.ti, model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, u)
+        model.ti, model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, u,
+        model.ths, 0.0)
     # the reference: the same loop in Python, every candidate evaluated
     kernels.seed(11)
     cur, n_cur = kernels_pack(starts, 48)
@@ -619,7 +620,8 @@ def test_random_target_restarts_keep_the_best_of_runs_that_share_the_iterations(
         mode, seqs0, n0, CAPACITY, 30, 0.05, 0.0005, 1.0, model.cand_x, model.cand_y,
         model.cand_kind, model.xs, model.ys, 0, model.H, model.step, model.h, model.nx,
         model.ny, model.k, model.pu, model.covered0, model.bstar, model.cumb, model.ti,
-        model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms)[2]
+        model.tj, model.anchor0, model.alive0, np.zeros(1, dtype=np.int64), 0, uniforms,
+        model.ths, 0.0)[2]
         for _ in range(3)]
     assert len(set(values)) > 1 and plan.value == max(values)
     assert mode == REACTIVE  # known targets: the rollouts' draws are shared by the runs
