@@ -74,7 +74,7 @@ class Grid:
 
     def cell_at(self, x: float, y: float) -> int:
         """The cell containing point (x, y); points on or past the boundary map to the edge
-        cell (a vehicle flying a wide turn outside the arena still senses its edge cells)."""
+        cell (what a plan or a trace records; sensing uses :meth:`sensing_centres`)."""
         i = min(max(int(x // self.h), 0), self.nx - 1)
         j = min(max(int(y // self.h), 0), self.ny - 1)
         return j * self.nx + i
@@ -86,6 +86,24 @@ class Grid:
         i = np.minimum(np.maximum(ij[:, 0], 0), self.nx - 1)
         j = np.minimum(np.maximum(ij[:, 1], 0), self.ny - 1)
         return j * self.nx + i
+
+    def sensing_centres(self, xy: np.ndarray) -> np.ndarray:
+        """Where footprints are centred for vehicles at points ``xy`` (m, 2): their cells
+        (as :meth:`cells_at`) when all are over the arena, else the (m, 2) cell indices
+        (i, j) they are over, outside 0..nx-1 or 0..ny-1 for a vehicle outside the arena,
+        whose footprint then covers only the arena's cells within k of it, or none
+        (docs/decisions.md D64). A point on the arena's edge is over its edge cell."""
+        ij = np.floor(xy / self.h).astype(np.int64)
+        over = (xy >= 0.0) & (xy <= (self.length, self.width))
+        if over.all():
+            return self.cells_at(xy)
+        top = (self.nx - 1, self.ny - 1)
+        return np.where(over, np.minimum(ij, top), ij)
+
+    def centres_ij(self, centres: np.ndarray) -> np.ndarray:
+        """(m, 2) cell indices of footprint centres given as cells (m,) or indices (m, 2)."""
+        c = np.asarray(centres)
+        return c if c.ndim == 2 else self._ij[c]
 
     # -------------------------------------------------------------- neighbours
 
@@ -131,15 +149,28 @@ class Grid:
         return self._footprint_table[c]
 
     def footprint_union(self, cells: np.ndarray) -> np.ndarray:
-        """Delta for several vehicles: the union of their footprints, sorted."""
-        if len(cells) == 1:
-            return self._footprint_table[int(cells[0])]
-        return np.unique(np.concatenate([self._footprint_table[int(c)] for c in cells]))
+        """Delta for several vehicles: the union of their footprints, sorted; ``cells`` may
+        be footprint centres as (m, 2) cell indices (:meth:`sensing_centres`)."""
+        c = np.asarray(cells)
+        if c.ndim == 2:
+            return np.unique(np.concatenate([self._block(int(i), int(j)) for i, j in c]))
+        if len(c) == 1:
+            return self._footprint_table[int(c[0])]
+        return np.unique(np.concatenate([self._footprint_table[int(x)] for x in c]))
+
+    def _block(self, i: int, j: int) -> np.ndarray:
+        """The (2k+1)^2 block centred on cell indices (i, j), clipped to the grid (empty
+        when it lies wholly outside)."""
+        k = self.k
+        ii = np.arange(max(i - k, 0), min(i + k, self.nx - 1) + 1)
+        jj = np.arange(max(j - k, 0), min(j + k, self.ny - 1) + 1)
+        return (jj[:, None] * self.nx + ii[None, :]).ravel()
 
     def in_footprint(self, cells: np.ndarray, centres: np.ndarray) -> np.ndarray:
-        """For each cell in ``cells``: is it inside the footprint of any cell in ``centres``?"""
+        """For each cell in ``cells``: is it inside the footprint of any of ``centres``
+        (cells, or (m, 2) cell indices as :meth:`sensing_centres` gives)?"""
         a = self._ij[cells][:, None, :]
-        b = self._ij[centres][None, :, :]
+        b = self.centres_ij(centres)[None, :, :]
         return (np.abs(a - b).max(axis=2) <= self.k).any(axis=1)
 
     @cached_property

@@ -40,6 +40,8 @@ class SensorModel:
         """
         n = len(target_cells)
         u = rng.random((2, n))
+        if len(delta) == 0:  # every footprint off the arena: nothing to see, no ghost
+            return np.full(n, NOT_SEEN, dtype=np.int64)
         seen = np.where(inside, u[0] >= self.false_negative, u[0] < self.false_positive)
         ghost = delta[np.minimum((u[1] * len(delta)).astype(np.int64), len(delta) - 1)]
         reported = np.where(inside, target_cells, ghost)

@@ -253,17 +253,18 @@ class MissionLoop:
 
     def _sense(self, t: float) -> list[dict[str, Any]]:
         grid, true_cells = self.grid, self.true_cells
-        agent_cells = grid.cells_at(self.poses[:, :2])
-        delta = grid.footprint_union(agent_cells)
-        inside = grid.in_footprint(true_cells, agent_cells)
+        centres = grid.sensing_centres(self.poses[:, :2])
+        delta = grid.footprint_union(centres)
+        inside = grid.in_footprint(true_cells, centres)
         reports = self.sensor.measure(true_cells, inside, delta, self.rngs["sensor"])
         self.maps.correct(delta, reports, self.sensor)
-        return self._event_records(t, self.tracks.update(t, reports, agent_cells, self.maps),
-                                   agent_cells, inside)
+        return self._event_records(t, self.tracks.update(t, reports, centres, self.maps),
+                                   centres, inside)
 
     def _event_records(self, t: float, track_events, agent_cells: np.ndarray,
                        inside: np.ndarray) -> list[dict[str, Any]]:
-        """The events.jsonl records of one step's detections, re-detections and losses."""
+        """The events.jsonl records of one step's detections, re-detections and losses
+        (``agent_cells``: the footprint centres, :meth:`Grid.sensing_centres`)."""
         grid = self.grid
         events = []
         for ev in track_events:
@@ -524,7 +525,7 @@ class EvasiveMissionLoop(MissionLoop):
         t = k * self.dt
         agent_cells, delta, inside, reports = self._measure(k)
         self.maps.correct(delta, reports)
-        self.evaders.observe(k, inside, agent_cells)
+        self.evaders.observe(k, inside, grid.cells_at(self.poses[:, :2]))
         seen = reports != NOT_SEEN
         events = []
         for lam in np.flatnonzero(seen != self.seen):
@@ -547,7 +548,7 @@ class EvasiveMissionLoop(MissionLoop):
         """This step's measurement of the union footprint: (agent cells, Delta, which
         targets are inside it, the reports)."""
         grid, cells = self.grid, self.true_cells
-        agent_cells = grid.cells_at(self.poses[:, :2])
+        agent_cells = grid.sensing_centres(self.poses[:, :2])
         delta = grid.footprint_union(agent_cells)
         inside = grid.in_footprint(cells, agent_cells)
         return agent_cells, delta, inside, self.sensor.measure(cells, inside, delta,
@@ -729,8 +730,10 @@ def run_mission(
 
 
 def _detecting_agent(grid: Grid, cell: int, agent_cells: np.ndarray) -> int:
-    """The first agent whose footprint contains ``cell`` (-1 if none)."""
-    hits = np.flatnonzero(np.all(np.abs(grid.ij(agent_cells) - grid.ij(cell)) <= grid.k, axis=1))
+    """The first agent whose footprint contains ``cell`` (-1 if none); ``agent_cells`` are
+    the footprint centres (cells, or cell indices, :meth:`Grid.sensing_centres`)."""
+    hits = np.flatnonzero(np.all(np.abs(grid.centres_ij(agent_cells) - grid.ij(cell)) <= grid.k,
+                                 axis=1))
     return int(hits[0]) if len(hits) else -1
 
 

@@ -121,7 +121,7 @@ class TeamMissionLoop(_TeamRounds, MissionLoop):
     def _sense(self, t: float) -> list[dict[str, Any]]:
         if self.step_index > 0:
             self.states.predict_agents()  # the pseudo agent's maps: in MissionLoop.step
-        agent_cells = self.grid.cells_at(self.poses[:, :2])
+        agent_cells = self.grid.sensing_centres(self.poses[:, :2])
         ms = measure_each(self.grid, self.sensor, self.true_cells, agent_cells,
                           self.rngs["sensor"])
         events = self.states.update(t, ms, self.poses[:, :2], self.sensor)

@@ -57,20 +57,24 @@ def _cs(px, py, th, side, r, tx, ty):
 def _arc_points(px, py, th, side, r, turn, out_x, out_y, out_k, out_c, m, cap):
     """Emit the chords of a turn of ``turn`` rad from pose (px, py, th); returns the pose at
     its end and the new count."""
-    cx = px - side * r * math.sin(th)
-    cy = py + side * r * math.cos(th)
-    phi = math.atan2(py - cy, px - cx)
+    sn, cs = math.sin(th), math.cos(th)
+    cx = px - side * r * sn
+    cy = py + side * r * cs
     pieces = math.ceil(turn / ARC_STEP - 1e-9)
-    for p in range(1, pieces + 1):
-        a = phi + side * turn * p / pieces
+    if pieces <= 0:
+        return px, py, th, m
+    d = side * turn / pieces
+    cd, sd = math.cos(d), math.sin(d)
+    ox, oy = px - cx, py - cy  # the radius vector, rotated chord by chord
+    for _ in range(pieces):
+        ox, oy = ox * cd - oy * sd, ox * sd + oy * cd
         if m < cap:
-            out_x[m] = cx + r * math.cos(a)
-            out_y[m] = cy + r * math.sin(a)
+            out_x[m] = cx + ox
+            out_y[m] = cy + oy
             out_k[m] = SEARCH
             out_c[m] = CURVE
             m += 1
-    end = phi + side * turn
-    return cx + r * math.cos(end), cy + r * math.sin(end), th + side * turn, m
+    return cx + ox, cy + oy, th + side * turn, m
 
 
 @kernel
@@ -155,18 +159,21 @@ def fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, out_x, out_y, out_k, out_c, cap
             cross = math.cos(th) * dy - math.sin(th) * dx
             side = 1.0 if cross >= 0.0 else -1.0
             best, b_run, b_side, b_turn, b_str = math.inf, 0.0, side, 0.0, 0.0
+            inside = False  # the vertex lies inside the near turning circle
             for option in range(3):
                 o_side, run = (side if option != 1 else -side), 0.0
                 if option == 2:
-                    turn, straight = _cs(px, py, th, side, r, tx, ty)
-                    if turn >= 0.0:
+                    if not inside:
                         continue  # outside the near circle: the near CS is the one
                     run, turn = _straight_then_turn(px, py, th, side, r, tx, ty)
                     straight = 0.0
                 else:
+                    if option == 1 and best < math.inf and not inside:
+                        continue  # outside the near circle the far CS is the longer way
                     turn, straight = _cs(px, py, th, o_side, r, tx, ty)
                     if turn < 0.0:  # inside this circle: its arc may still pass near enough
                         turn, straight = math.inf, 0.0
+                        inside = inside or option == 0
                 c_run, c_turn, c_str, length_ = _truncated(px, py, th, r, run, o_side, turn,
                                                           straight, tx, ty, rho)
                 if length_ < best:
@@ -244,3 +251,109 @@ def curve_capacity(n, need, r):
     an orbit of ``need`` metres at radius ``r``."""
     orbit = min(need / (r * ARC_STEP), ORBIT_TURNS * _TWO_PI / ARC_STEP)
     return n * (int(_TWO_PI / ARC_STEP) + 3) + int(orbit) + 10
+
+
+# ------------------------------------------------------------------ the predicted flight
+
+L1_DAMPING = 0.75  # the Dubins vehicle's (and ArduPlane's) L1 damping; K = 4 damping^2
+_SIN_CAPTURE = math.sqrt(0.5)
+_COS_INDECISION = math.cos(0.9 * math.pi)  # |eta| beyond 0.9 pi: keep the turn (ArduPlane)
+
+
+@kernel
+def _sin_eta(px, py, c, s, ax, ay, ux, uy, l1):
+    """(sin eta, cos eta) of flight.guidance._track_eta for a vehicle at (px, py) on course
+    (cos, sin) = (c, s), without its angles (the speed cancels)."""
+    rx, ry = px - ax, py - ay
+    xtrack = ux * ry - uy * rx
+    along = ux * rx + uy * ry
+    dist_a = math.hypot(rx, ry)
+    if dist_a > l1 and along < -_SIN_CAPTURE * dist_a:  # behind the leg: fly to its start
+        return (c * -ry - s * -rx) / dist_a, (c * -rx + s * -ry) / dist_a
+    s1 = -max(-_SIN_CAPTURE, min(_SIN_CAPTURE, xtrack / l1))
+    c1 = math.sqrt(1.0 - s1 * s1)
+    s2 = c * uy - s * ux
+    c2 = c * ux + s * uy
+    return s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+
+
+@kernel
+def predicts_flight(r, step):
+    """Whether the model times the vehicle's guidance along a route (radius r) rather than
+    the route itself: not for a radius below one step of flight, where the vehicle turns
+    within a step and the route (the polyline, as r -> 0) is what it flies."""
+    return r >= step
+
+
+@kernel
+def fly_l1(x0, y0, th0, r, step, steps, rx, ry, rk, rc, n, out_x, out_y, out_k, out_c, cap):
+    """The flight the Dubins vehicle of turning radius ``r`` makes of the route ``r*[:n]``
+    from pose (x0, y0, th0): its L1 guidance with the vehicle's defaults (L1 = 2 r, damping
+    0.75, acceptance radius r, lateral acceleration at most V^2 / r; flight.dubins_vehicle,
+    flight.guidance), integrated on the distance flown (the speed cancels) with guidance
+    updates every r / 4 metres at most. ``out`` gets the position after each of ``steps``
+    steps of ``step`` metres, and each route vertex (kind SEARCH or a target's, candidate
+    index not CURVE) where the guidance passes it; after them the vertices not reached, as
+    planned. Returns the point count (at most ``cap``)."""
+    l1 = 2.0 * r
+    gain = 4.0 * L1_DAMPING * L1_DAMPING
+    accept = max(r, l1 / gain)
+    sub = max(1, math.ceil(4.0 * step / r))
+    ds = step / sub
+    px, py = x0, y0
+    c, s = math.cos(th0), math.sin(th0)
+    ax, ay = x0, y0
+    leg = 0
+    bx, by, ux, uy, length = 0.0, 0.0, 1.0, 0.0, 0.0
+    fresh = True  # the active leg's geometry is to be computed
+    last_s, last_c = 0.0, 1.0
+    m = 0
+    for _ in range(steps):
+        for _q in range(sub):
+            while leg < n:
+                if fresh:
+                    bx, by = rx[leg], ry[leg]
+                    length = math.hypot(bx - ax, by - ay)
+                    if length > 1e-9:
+                        ux, uy = (bx - ax) / length, (by - ay) / length
+                    fresh = False
+                if length > 1e-9 and ((px - ax) * ux + (py - ay) * uy < length
+                                      and math.hypot(bx - px, by - py) > accept):
+                    break
+                if rc[leg] != CURVE and m < cap:
+                    out_x[m], out_y[m], out_k[m], out_c[m] = px, py, rk[leg], rc[leg]
+                    m += 1
+                if length > 1e-9:
+                    ax, ay = bx, by
+                leg += 1
+                fresh = True
+                last_s, last_c = 0.0, 1.0
+            if leg < n:
+                se, ce = _sin_eta(px, py, c, s, ax, ay, ux, uy, l1)
+                # ArduPlane's indecision rule: with the L1 point nearly behind, keep the turn
+                if ce < _COS_INDECISION and last_c < _COS_INDECISION and se * last_s < 0.0:
+                    se, ce = last_s, last_c
+                last_s, last_c = se, ce
+                if ce < 0.0:  # |eta| clamped to 90 deg
+                    se = 1.0 if se >= 0.0 else -1.0
+                curv = max(-1.0 / r, min(1.0 / r, gain / l1 * se))
+            else:
+                curv = 0.5 / r  # orbiting the last vertex (at twice r, counter-clockwise)
+            turn = curv * ds
+            if abs(turn) < 1e-12:
+                px += ds * c
+                py += ds * s
+            else:
+                ct, st = math.cos(turn), math.sin(turn)
+                c2, s2 = c * ct - s * st, s * ct + c * st
+                px += (s2 - s) / curv
+                py -= (c2 - c) / curv
+                c, s = c2, s2
+        if m < cap:
+            out_x[m], out_y[m], out_k[m], out_c[m] = px, py, SEARCH, CURVE
+            m += 1
+    for v in range(leg, n):
+        if rc[v] != CURVE and m < cap:
+            out_x[m], out_y[m], out_k[m], out_c[m] = rx[v], ry[v], rk[v], rc[v]
+            m += 1
+    return m

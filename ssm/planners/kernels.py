@@ -27,7 +27,15 @@ import numpy as np
 from numba import types
 from numba.typed import Dict
 
-from ssm.planners.curve_kernels import CURVE, course_at, curve_capacity, fly_curve, reach
+from ssm.planners.curve_kernels import (
+    CURVE,
+    course_at,
+    curve_capacity,
+    fly_curve,
+    fly_l1,
+    predicts_flight,
+    reach,
+)
 from ssm.planners.jit import kernel
 
 SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
@@ -368,9 +376,12 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     m_roll = uniforms.shape[0]
     if m_roll == 0:
         raise ValueError("the reactive value needs at least one rollout")
-    cap = max(2 * np.max(n) + 2 * H + 8, 16)
+    cap = max(2 * np.max(n) + 2 * H + 8, 16)  # the routes' points (``cap_c``: a curve's)
+    cap_c = cap
     if rc > 0.0:
-        cap = curve_capacity(np.max(n) + 2 * H + 8, H * step, rc)
+        cap_c = curve_capacity(np.max(n) + 2 * H + 8, H * step, rc)
+        # a predicted flight holds its steps, the vertices it passes and those it does not
+        cap = np.max(n) + 3 * H + 16 if predicts_flight(rc, step) else cap_c
     # each agent's original monitoring sequence (for its complement)
     mon_x = np.empty((m, cap))
     mon_y = np.empty((m, cap))
@@ -386,14 +397,14 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 n_mon[a] += 1
     tx = np.empty((m, cap))
     ty = np.empty((m, cap))
-    c1x = np.empty(cap)
-    c1y = np.empty(cap)
-    c1k = np.empty(cap, dtype=np.int64)
-    c1c = np.empty(cap, dtype=np.int64)
-    r1x = np.empty(cap if rc > 0.0 else 1)  # the vertices of a route to fly as a curve again
-    r1y = np.empty(cap if rc > 0.0 else 1)
-    r1k = np.empty(cap if rc > 0.0 else 1, dtype=np.int64)
-    r1c = np.empty(cap if rc > 0.0 else 1, dtype=np.int64)
+    c1x = np.empty(cap_c)
+    c1y = np.empty(cap_c)
+    c1k = np.empty(cap_c, dtype=np.int64)
+    c1c = np.empty(cap_c, dtype=np.int64)
+    r1x = np.empty(cap_c if rc > 0.0 else 1)  # the vertices of a route to fly again
+    r1y = np.empty(cap_c if rc > 0.0 else 1)
+    r1k = np.empty(cap_c if rc > 0.0 else 1, dtype=np.int64)
+    r1c = np.empty(cap_c if rc > 0.0 else 1, dtype=np.int64)
     lost = np.zeros((m, n_known), dtype=np.bool_)
     reacts = np.zeros(m, dtype=np.bool_)
     q = np.zeros(n_known)
@@ -559,8 +570,9 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 if rc > 0.0:
                     m1 = _recurve(px[a], py[a], course_at(px[a], py[a], seg[a], bx[a], by[a],
                                                           nb[a], 0.0),
-                                  rc, reach(k, h, rc), (H - u) * step, c1x, c1y, c1k, c1c, m1,
-                                  r1x, r1y, r1k, r1c, cand_x, cand_y, ti, tj, h)
+                                  rc, reach(k, h, rc), (H - u) * step, step, H - u, c1x, c1y,
+                                  c1k, c1c, m1, r1x, r1y, r1k, r1c, cand_x, cand_y, ti, tj, h)
+                m1 = min(m1, cap)  # past the horizon: the tail of unreached vertices
                 for lam in range(n_known):
                     q[lam] = 1.0 if alive[lam] else 0.0
                 v_r = fsoa_sum_joint(px, py, bx, by, seg, nb, u, H, step, h, nx, ny, k, pu,
@@ -780,7 +792,8 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
         nv[a] = build_path(seqs[a], n[a], cand_x, cand_y, cand_kind, alive, x0[a], y0[a], need,
                            vx[a], vy[a], vk[a], vc[a], 2 * n[a] + 2 * H + 8)
     if rc > 0.0:
-        vx, vy, vk, vc = _curves(x0, y0, th0, rc, reach(k, h, rc), need, vx, vy, vk, vc, nv)
+        vx, vy, vk, vc = _curves(x0, y0, th0, rc, reach(k, h, rc), need, step, H - u0, vx, vy,
+                                 vk, vc, nv)
     if mode == 0:
         q = np.zeros(ti.shape[0])
         for lam in range(ti.shape[0]):
@@ -796,11 +809,13 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
 
 
 @kernel
-def _curves(x0, y0, th0, rc, rho, need, vx, vy, vk, vc, nv):
-    """Every agent's route ``v[a, :nv[a]]`` flown as a curve of radius ``rc`` (``nv`` is
-    updated to the curves' point counts)."""
+def _curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
+    """Every agent's route ``v[a, :nv[a]]`` as the vehicle path model flies it: the curve
+    of radius ``rc`` and, where the guidance matters (:func:`predicts_flight`), the flight
+    the vehicle's guidance makes of it over ``steps`` steps (``nv`` is updated to the point
+    counts)."""
     m = nv.shape[0]
-    cap = curve_capacity(vx.shape[1], need, rc)
+    cap = curve_capacity(np.max(nv), need, rc)
     cx = np.empty((m, cap))
     cy = np.empty((m, cap))
     ck = np.empty((m, cap), dtype=np.int64)
@@ -808,16 +823,27 @@ def _curves(x0, y0, th0, rc, rho, need, vx, vy, vk, vc, nv):
     for a in range(m):
         nv[a] = fly_curve(x0[a], y0[a], th0[a], rc, vx[a], vy[a], vk[a], vc[a], nv[a], cx[a],
                           cy[a], ck[a], cc[a], cap, rho, need)
-    return cx, cy, ck, cc
+    if not predicts_flight(rc, step):
+        return cx, cy, ck, cc
+    cap_f = steps + 2 * np.max(nv) + 8  # the steps, then every vertex at most twice
+    fx = np.empty((m, cap_f))
+    fy = np.empty((m, cap_f))
+    fk = np.empty((m, cap_f), dtype=np.int64)
+    fc = np.empty((m, cap_f), dtype=np.int64)
+    for a in range(m):
+        nv[a] = fly_l1(x0[a], y0[a], th0[a], rc, step, steps, cx[a], cy[a], ck[a], cc[a], nv[a],
+                       fx[a], fy[a], fk[a], fc[a], cap_f)
+    return fx, fy, fk, fc
 
 
 @kernel
-def _recurve(px, py, th, rc, rho, need, bx, by, bk, bc, nb, tx, ty, tk, tc, cand_x, cand_y,
-             ti, tj, h):
-    """Route ``b[:nb]`` in place as the curve of radius ``rc`` from pose (px, py, th)
-    through its planned vertices, aimed at their cells' centres again (a monitoring
-    vertex's x_hat, a search vertex's candidate; the points an earlier curve added are
-    dropped); ``t`` is scratch. Returns the new count."""
+def _recurve(px, py, th, rc, rho, need, step, steps, bx, by, bk, bc, nb, tx, ty, tk, tc,
+             cand_x, cand_y, ti, tj, h):
+    """Route ``b[:nb]`` in place as the vehicle path model flies it from pose (px, py, th)
+    for ``steps`` steps (as :func:`_curves`) through its planned vertices, aimed at their
+    cells' centres again (a monitoring vertex's x_hat, a search vertex's candidate; the
+    points an earlier curve or flight added are dropped); ``t`` is scratch. Returns the new
+    count."""
     w = 0
     for s in range(nb):
         if bc[s] == CURVE:
@@ -828,7 +854,13 @@ def _recurve(px, py, th, rc, rho, need, bx, by, bk, bc, nb, tx, ty, tk, tc, cand
         elif bc[s] >= 0:
             tx[w], ty[w] = cand_x[bc[s]], cand_y[bc[s]]
         w += 1
-    return fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, bx.shape[0], rho, need)
+    cap = bx.shape[0]
+    if not predicts_flight(rc, step):
+        return fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, cap, rho, need)
+    w = fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, cap, rho, need)
+    for s in range(w):
+        tx[s], ty[s], tk[s], tc[s] = bx[s], by[s], bk[s], bc[s]
+    return fly_l1(px, py, th, rc, step, steps, tx, ty, tk, tc, w, bx, by, bk, bc, cap)
 
 
 @kernel

@@ -191,9 +191,13 @@ class PlanModel:
 
 
 def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
-          alive: np.ndarray, need: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+          alive: np.ndarray, need: float, flown_steps: int = 0
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The route of ``seq`` flown from (x, y, th), at least ``need`` metres when the
-    complement rule can make it so: points (k, 2), kinds and candidate indices."""
+    complement rule can make it so: points (k, 2), kinds and candidate indices. With
+    ``flown_steps`` the vehicle path model's prediction of the vehicle's flight of it over
+    that many steps instead (what the kernels value; the route is what the vehicle is
+    handed)."""
     from ssm.planners import curve_kernels
 
     seq = np.ascontiguousarray(seq, dtype=np.int64)
@@ -209,6 +213,12 @@ def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
         m = curve_kernels.fly_curve(x, y, th, model.rc, vx, vy, vk, vc, m, cx, cy, ck, cc, out,
                                     curve_kernels.reach(model.k, model.h, model.rc), need)
         vx, vy, vk, vc = cx, cy, ck, cc
+        if flown_steps and curve_kernels.predicts_flight(model.rc, model.step):
+            fx, fy = np.empty(out), np.empty(out)
+            fk, fc = np.empty(out, dtype=np.int64), np.empty(out, dtype=np.int64)
+            m = curve_kernels.fly_l1(x, y, th, model.rc, model.step, flown_steps, cx, cy, ck,
+                                     cc, m, fx, fy, fk, fc, out)
+            vx, vy, vk, vc = fx, fy, fk, fc
     return np.column_stack([vx[:m], vy[:m]]), vk[:m].copy(), vc[:m].copy()
 
 

@@ -256,7 +256,7 @@ def hybrid_value(model: PlanModel, seq: np.ndarray, state: BranchState, level: i
     is the best seen from any start, so it is still >= V_f(chi_x^r) (docs/decisions.md D23d)."""
     H, u0 = model.H, state.u
     pts, _, vc = route(model, seq, state.x, state.y, state.th, state.alive,
-                       (H - u0) * model.step)
+                       (H - u0) * model.step, H - u0)
     vx, vy, m = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), len(pts)
     draws = H * (model.n_known + 1) + 1
     total = 0.0

@@ -1,0 +1,31 @@
+"""The thesis's reproductions are unchanged by the vehicle path model and the physical
+footprint rule (D63, D64): cases of the committed stores, made on the kinematic vehicle,
+replayed now give the stored metrics bit for bit."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import pytest
+
+from ssm.experiment import load_experiment
+from ssm.sweep import run_case, tasks_for
+
+
+@pytest.mark.parametrize(("store", "planners", "n", "metric"), [
+    ("fig4_18", ("reactive", "fsoa"), 3, "average_reward"),
+    ("fig6_13", ("cooperative", "noncooperative"), 2, "average_reward"),
+    ("fig5_8", ("dynamic",), 1, "average_uncertainty"),
+])
+def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric):
+    exp = load_experiment(f"examples/experiments/{store}.toml")
+    con = sqlite3.connect(f"docs/results/{store}.sqlite")
+    stored = {key: json.loads(m) for key, m in con.execute("select key, metrics from results")}
+    con.close()
+    cases = [c for c in exp.case_list(1) if c.planner in planners][:n]
+    assert len(cases) == n
+    for task in tasks_for(exp, cases):
+        row = run_case(task)
+        assert row.status == "completed"
+        assert row.metrics[metric] == stored[task.key][metric]  # exactly
