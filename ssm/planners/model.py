@@ -181,11 +181,19 @@ class PlanModel:
         planned agent)."""
         return route(self, seq, float(x), float(y), float(th), self.alive0, self.H * self.step)
 
-    def nearest_tour(self, allowed: np.ndarray | None = None) -> np.ndarray:
+    def nearest_tour(self, allowed: np.ndarray | None = None, along_curve: bool = False
+                     ) -> np.ndarray:
         """A cheap first base trajectory: nearest unvisited candidate next (among
-        ``allowed``, default all), until the path is as long as the horizon."""
+        ``allowed``, default all; with ``along_curve``, nearest along the vehicle path
+        model's curve), until the path is as long as the horizon."""
         mask = np.zeros(self.n_cand, dtype=bool)
         mask[np.arange(self.n_cand) if allowed is None else allowed] = True
+        if along_curve and self.rc > 0.0:
+            from ssm.planners import curve_kernels
+
+            return curve_kernels.curve_tour(
+                self.cand_x, self.cand_y, mask, self.x0, self.y0, self.th0, self.rc,
+                curve_kernels.reach(self.k, self.h, self.rc), self.H * self.step, 64)
         return kernels.nearest_tour(self.cand_x, self.cand_y, mask, self.x0, self.y0,
                                     self.H * self.step, 64)
 

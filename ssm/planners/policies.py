@@ -83,6 +83,8 @@ class AnnealingPlanner:
         """The annealing's start: the best (by FSOA value) of the nearest-candidate tour,
         a tour of the known targets only, and what is left of the previous plan."""
         starts = [model.nearest_tour()]
+        if model.rc > 0.0:
+            starts.append(model.nearest_tour(along_curve=True))
         if model.n_known:
             starts.append(model.nearest_tour(model.monitoring_candidates()))
         previous = getattr(self, "_previous", None)
