@@ -416,17 +416,38 @@ def plans_of(plans: list[dict[str, Any]], agent: int) -> list[dict[str, Any]]:
     return [p for p in plans if p.get("planned") is None or agent in p["planned"]]
 
 
+JOIN_BLEND = 5.0  # see flown_route
+
+
 def flown_route(plans: list[dict[str, Any]], agent: int, speed: float) -> np.ndarray:
-    """The vertices flown by ``agent``: each plan's up to the next plan's start time
-    (reached at ``speed`` along the path), then the next plan's start point."""
+    """The vertices flown by ``agent``: each plan's up to where the next plan began, then
+    the next plan's start point. Where the next plan began is the next start's nearest
+    point on the legs the vehicle could have reached by then (at ``speed``): a vehicle
+    behind its schedule (a turning aircraft lags a curve) is cut where it was, not where
+    the schedule said, so the route does not double back at each replan."""
+    from flight.route_check import segment_distance
+
     pts: list[np.ndarray] = []
     for i, plan in enumerate(plans):
-        path = plan["paths"][agent]
+        path = np.asarray(plan["paths"][agent], dtype=float)
         if i + 1 < len(plans):
             horizon = (plans[i + 1]["t"] - plan["t"]) * speed
             seg = np.hypot(*np.diff(path, axis=0).T) if len(path) > 1 else np.zeros(0)
             cum = np.concatenate(([0.0], np.cumsum(seg)))
             keep = path[cum < horizon - 1e-9]
+            start = np.asarray(plans[i + 1]["paths"][agent][0], dtype=float)
+            legs = [(segment_distance(start, path[j], path[j + 1])[0], j)
+                    for j in range(min(len(keep), len(path) - 1))]
+            if legs:  # keep the vertices up to the leg the next plan began on ...
+                off, j = min(legs)
+                keep = path[:j + 1]
+                # ... less those within JOIN_BLEND x its distance from that leg: the route
+                # then blends into the next plan over a leg long enough for the turns
+                near = np.hypot(*(keep - start).T) < JOIN_BLEND * off
+                n = len(keep)
+                while n > 1 and near[n - 1]:
+                    n -= 1
+                keep = keep[:n]
         else:
             keep = path
         for p in keep:

@@ -271,7 +271,9 @@ def planning_turn_radius(scenario: Scenario) -> float:
 
 def flyability_warnings(scenario: Scenario) -> list[str]:
     """One line for each way the scenario's aircraft will not fly what the planners plan
-    (they plan for a vehicle that turns on the spot, thesis section 3.2.1)."""
+    (the agile path model plans for a vehicle that turns on the spot, thesis section 3.2.1;
+    the vehicle path model plans curves it can fly, but no plan fits a turning circle into
+    an arena smaller than it)."""
     import math
 
     from flight.guidance import STANDARD_GRAVITY
@@ -287,7 +289,7 @@ def flyability_warnings(scenario: Scenario) -> list[str]:
                    f"not fit the {a.length:g} m x {a.width:g} m arena: the aircraft will spend "
                    "much of the mission outside it; a larger arena (or cells) fits it")
     footprint = scenario.sensor.footprint * a.cell_size
-    if r > footprint:
+    if r > footprint and scenario.planner.path_model != "vehicle":
         out.append(f"r_c {r:.1f} m is {r / footprint:.1f} footprints ({footprint:g} m) wide: "
                    "plans of short legs will be flown late, wide or not at all "
                    "('ssm fly RUN' measures it)")

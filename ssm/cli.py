@@ -179,12 +179,13 @@ def _warn(lines: list[str]) -> None:
 
 
 def cmd_check(args) -> int:
-    from ssm.build import check_vehicles, flyability_warnings
+    from ssm.build import check_vehicles, flyability_warnings, planning_turn_radius
     from ssm.scenario import load_scenario
 
     s = load_scenario(args.scenario)
     check_vehicles(s)
-    _warn(flyability_warnings(s))
+    warnings = flyability_warnings(s)
+    radius = planning_turn_radius(s)
     a = s.arena
     print(f"{args.scenario}: ok")
     print(f"  arena {a.length:g} m x {a.width:g} m, {a.nx} x {a.ny} cells of {a.cell_size:g} m, "
@@ -193,6 +194,11 @@ def cmd_check(args) -> int:
           f"{s.agents.count} agent(s) at {s.agents.speed:g} m/s ({s.agents.vehicle})")
     print(f"  planner {s.planner.name}: horizon {s.planner.horizon:g} s, replan every "
           f"{s.planner.replan_period:g} s; dt {s.time.dt:g} s for {s.time.duration:g} s")
+    print("  routes: " + (
+        f"curves of radius {radius:.1f} m, valued on the vehicle's predicted flight "
+        "(planner.path_model 'vehicle')" if radius > 0 else
+        "agile, turning on the spot (planner.path_model 'agile')"), flush=True)
+    _warn(warnings)
     return EXIT_OK
 
 

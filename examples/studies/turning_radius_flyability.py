@@ -7,7 +7,10 @@ vehicle (for r_c = 0: a Dubins vehicle at the 45 deg bank limit, r_c = V^2 / g =
 Prints one Markdown row per r_c: medians over the cases, and how many were FLYABLE,
 DEGRADED and NOT FLYABLE.
 
-    python examples/studies/turning_radius_flyability.py --cases 10
+    python examples/studies/turning_radius_flyability.py --cases 10 [--path-model vehicle]
+
+With ``--path-model vehicle`` the planners plan the vehicle's curves (docs/decisions.md
+D63); at r_c = 0 (the kinematic vehicle) that is the agile model.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=10)
     ap.add_argument("--planner", default="reactive")
+    ap.add_argument("--path-model", choices=("agile", "vehicle"), default="agile",
+                    help="the planners' routes (docs/decisions.md D63); the thesis's: agile")
     args = ap.parse_args()
     print("| r_c (m) | reward | timed coverage | missed monitoring | xtrack RMS (m) | "
           "outside arena | peak bank (deg) | FLYABLE / DEGRADED / NOT |")
@@ -38,7 +43,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for r in RADII:
             over = {"output.figures": False, "planner.name": args.planner,
-                    "planner.iterations": 150, "planner.samples": 16}
+                    "planner.iterations": 150, "planner.samples": 16,
+                    "planner.path_model": args.path_model}
             if r > 0:
                 over |= {"agents.vehicle": "dubins", "agents.turn_radius": r}
             rows, counts = [], {"FLYABLE": 0, "DEGRADED": 0, "NOT FLYABLE": 0}

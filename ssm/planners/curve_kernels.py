@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ssm.planners.jit import kernel
 
 ARC_STEP = math.pi / 16  # most turn per chord: the chord is within 0.5 % of r of the arc
@@ -135,7 +133,7 @@ def _truncated(px, py, th, r, run, side, turn, straight, tx, ty, rho):
 
 
 @kernel
-def _leg(px, py, th, r, tx, ty, rho):
+def shortest_leg(px, py, th, r, tx, ty, rho):
     """The shortest way at turning radius r from pose (px, py, th) to within ``rho`` of
     (tx, ty): of the near CS path, the far CS path and the straight-then-turn path, each cut
     where it first comes within ``rho``: (length, run, side, turn, straight) of
@@ -166,7 +164,7 @@ def _leg(px, py, th, r, tx, ty, rho):
 
 
 @kernel
-def _leg_end(px, py, th, r, run, side, turn, straight):
+def leg_end(px, py, th, r, run, side, turn, straight):
     """The pose at the end of S(run) C(side, turn) S(straight) from (px, py, th)."""
     px += run * math.cos(th)
     py += run * math.sin(th)
@@ -176,38 +174,6 @@ def _leg_end(px, py, th, r, run, side, turn, straight):
         phi = math.atan2(py - cy, px - cx) + side * turn
         px, py, th = cx + r * math.cos(phi), cy + r * math.sin(phi), th + side * turn
     return px + straight * math.cos(th), py + straight * math.sin(th), th
-
-
-@kernel
-def curve_tour(cand_x, cand_y, allowed, x0, y0, th0, r, rho, need, cap):
-    """:func:`ssm.planners.kernels.nearest_tour` for the vehicle path model: the nearest
-    allowed candidate *along the curve* next (a cell behind the vehicle is a U-turn away,
-    not a few metres), each once, until the route is ``need`` metres long."""
-    out = np.empty(cap, dtype=np.int64)
-    left = allowed.copy()
-    px, py, th = x0, y0, th0
-    length = 0.0
-    m = 0
-    while length < need and m < cap:
-        best, best_d = -1, math.inf
-        b_run, b_side, b_turn, b_str = 0.0, 1.0, 0.0, 0.0
-        for c in range(cand_x.shape[0]):
-            if left[c]:
-                d, run, side, turn, straight = _leg(px, py, th, r, cand_x[c], cand_y[c], rho)
-                if d < best_d:
-                    best, best_d = c, d
-                    b_run, b_side, b_turn, b_str = run, side, turn, straight
-        if best < 0:
-            break
-        out[m] = best
-        m += 1
-        left[best] = False
-        length += best_d
-        px, py, th = _leg_end(px, py, th, r, b_run, b_side, b_turn, b_str)
-    if m == 0:
-        out[0] = 0
-        m = 1
-    return out[:m]
 
 
 @kernel
@@ -233,7 +199,7 @@ def fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, out_x, out_y, out_k, out_c, cap
             break
         tx, ty = vx[s], vy[s]
         if math.hypot(tx - px, ty - py) > max(rho, _EPS):
-            best, b_run, b_side, b_turn, b_str = _leg(px, py, th, r, tx, ty, rho)
+            best, b_run, b_side, b_turn, b_str = shortest_leg(px, py, th, r, tx, ty, rho)
             if b_run > _EPS:
                 px += b_run * math.cos(th)
                 py += b_run * math.sin(th)

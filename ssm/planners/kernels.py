@@ -33,8 +33,10 @@ from ssm.planners.curve_kernels import (
     curve_capacity,
     fly_curve,
     fly_l1,
+    leg_end,
     predicts_flight,
     reach,
+    shortest_leg,
 )
 from ssm.planners.jit import kernel
 
@@ -185,27 +187,39 @@ def build_path(idx, n, cand_x, cand_y, cand_kind, alive, x0, y0, need, out_x, ou
 
 
 @kernel
-def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap):
-    """Nearest allowed candidate next, each once, until the path is ``need`` metres long."""
+def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap, th0=0.0, r=0.0, rho=0.0):
+    """Nearest allowed candidate next, each once, until the path is ``need`` metres long;
+    with a turning radius ``r`` > 0 nearest along the vehicle path model's curve from the
+    pose (x0, y0, th0) (a cell behind the vehicle is a U-turn away, not a few metres)."""
     out = np.empty(cap, dtype=np.int64)
     left = allowed.copy()
-    px, py = x0, y0
+    px, py, th = x0, y0, th0
     length = 0.0
     m = 0
     while length < need and m < cap:
         best, best_d = -1, np.inf
+        b_run, b_side, b_turn, b_str = 0.0, 1.0, 0.0, 0.0
         for c in range(cand_x.shape[0]):
             if left[c]:
-                d = math.sqrt((cand_x[c] - px) ** 2 + (cand_y[c] - py) ** 2)
+                if r > 0.0:
+                    d, run, side, turn, straight = shortest_leg(px, py, th, r, cand_x[c],
+                                                                cand_y[c], rho)
+                else:
+                    d = math.sqrt((cand_x[c] - px) ** 2 + (cand_y[c] - py) ** 2)
+                    run, side, turn, straight = 0.0, 1.0, 0.0, 0.0
                 if d < best_d:
                     best, best_d = c, d
+                    b_run, b_side, b_turn, b_str = run, side, turn, straight
         if best < 0:
             break
         out[m] = best
         m += 1
         left[best] = False
         length += best_d
-        px, py = cand_x[best], cand_y[best]
+        if r > 0.0:
+            px, py, th = leg_end(px, py, th, r, b_run, b_side, b_turn, b_str)
+        else:
+            px, py = cand_x[best], cand_y[best]
     if m == 0:
         out[0] = 0
         m = 1

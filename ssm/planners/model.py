@@ -189,11 +189,11 @@ class PlanModel:
         mask = np.zeros(self.n_cand, dtype=bool)
         mask[np.arange(self.n_cand) if allowed is None else allowed] = True
         if along_curve and self.rc > 0.0:
-            from ssm.planners import curve_kernels
+            from ssm.planners.curve_kernels import reach
 
-            return curve_kernels.curve_tour(
-                self.cand_x, self.cand_y, mask, self.x0, self.y0, self.th0, self.rc,
-                curve_kernels.reach(self.k, self.h, self.rc), self.H * self.step, 64)
+            return kernels.nearest_tour(self.cand_x, self.cand_y, mask, self.x0, self.y0,
+                                        self.H * self.step, 64, self.th0, self.rc,
+                                        reach(self.k, self.h, self.rc))
         return kernels.nearest_tour(self.cand_x, self.cand_y, mask, self.x0, self.y0,
                                     self.H * self.step, 64)
 

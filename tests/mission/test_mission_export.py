@@ -113,3 +113,14 @@ def test_export_bad_input_is_one_line(run_dir, capsys, argv, pattern):
 def test_export_of_a_missing_source(tmp_path, capsys):
     assert _cli("export", str(tmp_path / "nope"), "--format", "plan") == 2
     assert "no such run folder or plan file" in capsys.readouterr().err
+
+
+def test_flown_route_blends_into_a_plan_that_began_off_the_last_one():
+    """A turning aircraft lags its curve: the next plan starts 2 m beside the old path.
+    The route drops the old vertices within 5 x 2 m of that start instead of doubling
+    back to them."""
+    old = np.array([[0.0, 0.0], [4.0, 0.0], [8.0, 0.0], [12.0, 0.0], [16.0, 0.0], [20.0, 0.0]])
+    plans = [{"t": 0.0, "paths": [old]},
+             {"t": 1.6, "paths": [np.array([[15.0, 2.0], [19.0, 2.5], [40.0, 5.0]])]}]
+    route = flown_route(plans, 0, speed=10.0)  # the schedule says 16 m by the replan
+    assert route.tolist() == [[0, 0], [4, 0], [15, 2], [19, 2.5], [40, 5]]

@@ -38,6 +38,18 @@ def test_check_warns_when_the_turning_circle_does_not_fit_and_the_bank_is_too_st
     assert capsys.readouterr().err == ""  # the thesis's vehicle turns on the spot
 
 
+def test_check_says_which_routes_the_planner_plans(tmp_path, capsys):
+    p = scenario(tmp_path, 'vehicle = "dubins"\nturn_radius = 30.0')
+    p.write_text(p.read_text().replace('name = "greedy"', 'name = "reactive"'))
+    assert main(["check", str(p)]) == 0
+    out = capsys.readouterr()
+    assert ("routes: curves of radius 30.0 m, valued on the vehicle's predicted flight "
+            "(planner.path_model 'vehicle')") in out.out
+    assert "plans of short legs" not in out.err  # the curves are the vehicle's own
+    assert main(["check", str(ROOT / "examples" / "chapter4_case_study.toml")]) == 0
+    assert "routes: agile, turning on the spot" in capsys.readouterr().out
+
+
 def test_a_run_records_its_time_outside_the_arena(tmp_path, capsys):
     p = scenario(tmp_path, 'vehicle = "dubins"\nturn_radius = 80.0')
     out = tmp_path / "run"

@@ -198,3 +198,63 @@ def test_the_planning_radius_comes_from_the_vehicle():
     # a vehicle that turns on the spot plans as it flies: the agile model (radius 0)
     kinematic = load_scenario(CASE, {"planner.name": "fsoa", "planner.path_model": "vehicle"})
     assert planning_turn_radius(kinematic) == 0.0
+
+
+@pytest.mark.parametrize("r_c", [10.0, 20.0, 40.0])
+def test_the_predicted_flight_is_what_the_dubins_vehicle_flies(r_c):
+    """The planning model's replica of the vehicle's guidance (what the kernels value) and
+    the Dubins vehicle flying the plan it is handed sense the same cells over the horizon
+    (D63: positions within a metre or two)."""
+    from flight.dubins_vehicle import DubinsVehicle
+    from ssm.planners.model import route
+    from ssm.vehicle import WaypointPath
+
+    shared = []
+    for i in range(6):
+        state = planning_state(2 * math.pi * i / 6)
+        planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05, np.random.default_rng(i),
+                                  8, turn_radius=r_c)
+        plan = planner.plan(state).paths[0]
+        model = PlanModel.from_state(state, 0.05, turn_radius=r_c)
+        seq = np.array(planner._previous[2])
+        pts, _, cand = route(model, seq, model.x0, model.y0, model.th0, model.alive0,
+                             model.H * model.step, model.H)
+        flown = pts[cand == CURVE][:model.H]  # the model's position after each step
+        v = DubinsVehicle(state.speed, r_c)
+        v.reset(*state.positions[0], state.headings[0])
+        v.follow(plan)
+        grid = state.grid
+        model_cells, real_cells = set(), set()
+        for x, y in flown:
+            st = v.advance(state.dt)
+            model_cells.update(grid.footprint_union(grid.sensing_centres(
+                np.array([[x, y]]))).tolist())
+            real_cells.update(grid.footprint_union(grid.sensing_centres(
+                np.array([[st.x, st.y]]))).tolist())
+        shared.append(len(model_cells & real_cells) / max(len(model_cells | real_cells), 1))
+        assert isinstance(plan, WaypointPath)
+    assert min(shared) >= 0.9 and np.mean(shared) >= 0.95
+
+
+def test_vehicle_plans_need_no_turn_tighter_than_r_c_and_agile_ones_do():
+    """flight.route_check.short_legs (the check ``ssm export`` makes, D61): a leg is too
+    short when it cannot hold the fillets of radius r_c at its corners. The vehicle path
+    model's waypoints have none (up to the chords' own half-cell slack); the agile plans of
+    the same states do."""
+    from flight.route_check import short_legs
+
+    r_c, slack = 20.0, 2.0
+    vehicle_short, agile_short = 0, 0
+    for i in range(6):
+        state = planning_state(2 * math.pi * i / 6)
+        for radius in (r_c, 0.0):
+            planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05,
+                                      np.random.default_rng(i), 8, turn_radius=radius)
+            n = len(short_legs(planner.plan(state).paths[0].points, r_c, slack))
+            if radius:
+                vehicle_short += n
+            else:
+                agile_short += n
+    assert vehicle_short == 0
+    assert agile_short > 0
+
