@@ -8,6 +8,7 @@ each plan's active leg with ``ssm fly``'s metrics (reach 50 m). One line per run
 
     SSM_ARDUPLANE_SITL=.../build/sitl/bin/arduplane \\
         python examples/studies/arduplane_tracking.py --mode mission --runs 5 [--turn-radius 25]
+            [--path-radius 45]   # plan curves of 45 m (the vehicle path model)
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ from ssm.scenario import load_scenario  # noqa: E402
 from ssm.simulation import run_mission  # noqa: E402
 
 
-def one_run(folder: Path, mode: str, lookahead: float, turn_radius: float) -> str:
+def one_run(folder: Path, mode: str, lookahead: float, turn_radius: float,
+            path_radius: float = 0.0) -> str:
     sitl = ArduPlaneSITL(folder / "sitl", 10.0)
     try:
         text = (ROOT / "examples" / "chapter4_aerosonde.toml").read_text()
@@ -43,8 +45,10 @@ def one_run(folder: Path, mode: str, lookahead: float, turn_radius: float) -> st
                      .replace("speed = 25.0", "speed = 22.0")
                      + f'\n[mission]\nheight = 80.0\nmode = "{mode}"\nacceptance_radius = 30.0\n'
                      f"lookahead = {lookahead}\nturn_radius = {turn_radius}\n")  # fmt: skip
-        s = load_scenario(p, {"time.duration": 160.0, "output.figures": False,
-                              "planner.name": "reactive"})  # fmt: skip
+        over = {"time.duration": 160.0, "output.figures": False, "planner.name": "reactive"}
+        if path_radius > 0:  # plan the autopilot's curves (docs/decisions.md D63)
+            over |= {"planner.path_model": "vehicle", "planner.path_radius": path_radius}
+        s = load_scenario(p, over)
         run = folder / "run"
         summary = run_mission(s, vehicles=make_vehicles(s), out_dir=run).summary
     finally:
@@ -69,11 +73,13 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--lookahead", type=float, default=240.0)
     ap.add_argument("--turn-radius", type=float, default=0.0)
+    ap.add_argument("--path-radius", type=float, default=0.0,
+                    help="plan curves of this radius (m) with the vehicle path model")
     args = ap.parse_args()
     for k in range(args.runs):
         with tempfile.TemporaryDirectory() as tmp:
             print(f"run {k + 1}: " + one_run(Path(tmp), args.mode, args.lookahead,
-                                             args.turn_radius), flush=True)
+                                             args.turn_radius, args.path_radius), flush=True)
 
 
 if __name__ == "__main__":

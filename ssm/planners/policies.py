@@ -402,10 +402,12 @@ def _warm_up_random() -> None:
         p_unknown=np.full(grid.n_cells, 0.01), known=(KnownTarget(0, 12, 0.0, 1.0),),
         degrade=np.ones(8))
     solo = state.restricted_to((0,))
-    FSOAPlanner(tiny, 0.05, rng).plan(solo)
-    ReactivePlanner(tiny, 0.05, rng, 2).plan(solo)
-    HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny, start_iterations=2).plan(solo)
-    CooperativePlanner(tiny, 0.05, rng, 2).plan(state)
+    for r in (0.0, 5.0):  # the agile and the vehicle path model (D63)
+        FSOAPlanner(tiny, 0.05, rng, turn_radius=r).plan(solo)
+        ReactivePlanner(tiny, 0.05, rng, 2, turn_radius=r).plan(solo)
+        HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny, start_iterations=2,
+                      turn_radius=r).plan(solo)
+        CooperativePlanner(tiny, 0.05, rng, 2, turn_radius=r).plan(state)
 
 
 def _warm_up_evasive() -> None:

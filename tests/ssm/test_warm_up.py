@@ -14,17 +14,20 @@ ROOT = Path(__file__).resolve().parents[2]
 PROBE = """
 import json, sys
 from numba.core.registry import CPUDispatcher
-from ssm.planners import evasive_kernels, kernels
+from ssm.build import make_vehicles
+from ssm.planners import curve_kernels, evasive_kernels, kernels
 from ssm.scenario import load_scenario
 from ssm.simulation import MissionLoop
 
 def compiled():
-    return {f"{m.__name__}.{k}": len(v.signatures) for m in (kernels, evasive_kernels)
+    return {f"{m.__name__}.{k}": len(v.signatures)
+            for m in (kernels, evasive_kernels, curve_kernels)
             for k, v in vars(m).items() if isinstance(v, CPUDispatcher) and v.signatures}
 
 fresh = compiled()
 over = json.loads(sys.argv[2])
-loop = MissionLoop(load_scenario(sys.argv[1], over), seed=1)
+scenario = load_scenario(sys.argv[1], over)
+loop = MissionLoop(scenario, seed=1, vehicles=make_vehicles(scenario))
 made = compiled()
 loop.start()
 plans = 1
@@ -44,9 +47,16 @@ print(json.dumps({"fresh": fresh, "made": made, "plans": plans,
     ("chapter6_evasive_case_study", "noncooperative", "evasive_kernels.anneal_dynamic"),
     ("chapter6_random_case_study", "cooperative", "kernels.anneal_joint"),
     ("chapter4_case_study", "hybrid", "kernels.anneal"),
+    ("chapter4_case_study", "reactive dubins", "curve_kernels.fly_l1"),
+    ("chapter4_case_study", "hybrid dubins", "curve_kernels.fly_l1"),
+    ("chapter6_random_case_study", "cooperative dubins", "curve_kernels.fly_l1"),
 ])
 def test_no_plan_compiles_a_kernel(scenario, planner, kernel):
+    """" dubins": the Dubins vehicle with r_c = 20 m, planned with the vehicle path model."""
+    planner, _, dubins = planner.partition(" ")
     over = {"planner.name": planner, "planner.iterations": 50, "output.figures": False}
+    if dubins:
+        over |= {"agents.vehicle": "dubins", "agents.turn_radius": 20.0}
     if planner in ("dynamic", "hybrid"):
         over["agents.count"] = 1
     out = subprocess.run(
