@@ -1,6 +1,6 @@
 """The thesis's reproductions are unchanged by the vehicle path model and the physical
 footprint rule (D63, D64): cases of the committed stores, made on the kinematic vehicle,
-replayed now give the stored metrics bit for bit."""
+replayed now give the stored metrics bit for bit; so do the vehicle path model's studies."""
 
 from __future__ import annotations
 
@@ -13,17 +13,23 @@ from ssm.experiment import load_experiment
 from ssm.sweep import run_case, tasks_for
 
 
-@pytest.mark.parametrize(("store", "planners", "n", "metric"), [
-    ("fig4_18", ("reactive", "fsoa"), 3, "average_reward"),
-    ("fig6_13", ("cooperative", "noncooperative"), 2, "average_reward"),
-    ("fig5_8", ("dynamic",), 1, "average_uncertainty"),
+@pytest.mark.parametrize(("store", "planners", "n", "metric", "cell"), [
+    ("fig4_18", ("reactive", "fsoa"), 3, "average_reward", {}),
+    ("fig6_13", ("cooperative", "noncooperative"), 2, "average_reward", {}),
+    ("fig5_8", ("dynamic",), 1, "average_uncertainty", {}),
+    # the vehicle path model's own studies (issue 43): their stores replay too
+    ("turning_radius_path_models", ("reactive", "fsoa"), 2, "average_reward",
+     {"r_c": 20, "path": "vehicle"}),
+    ("turning_radius_aircraft", ("reactive",), 1, "average_reward",
+     {"aircraft": "aerosonde", "path": "vehicle"}),
 ])
-def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric):
+def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric, cell):
     exp = load_experiment(f"examples/experiments/{store}.toml")
     con = sqlite3.connect(f"docs/results/{store}.sqlite")
     stored = {key: json.loads(m) for key, m in con.execute("select key, metrics from results")}
     con.close()
-    cases = [c for c in exp.case_list(1) if c.planner in planners][:n]
+    cases = [c for c in exp.case_list(1) if c.planner in planners
+             and all(c.cell.get(k) == v for k, v in cell.items())][:n]
     assert len(cases) == n
     for task in tasks_for(exp, cases):
         row = run_case(task)
