@@ -1,7 +1,8 @@
 """Planning time of the vehicle path model against the agile one (issue 43, D63).
 
 Belief states come from missions of the Dubins vehicle (r_c = 20 and 40 m) on the chapter 4
-case study (one UAV, reactive planner at the fig4_18.toml effort) and the chapter 6 random
+case study (one UAV; the reactive, FSOA and hybrid planners at the fig4_18.toml effort) and
+the chapter 6 random
 case study (m = 5 cooperative UAVs), flown 20-60 s with the vehicle path model so that the
 states hold the headings a turning vehicle really has. From every state both path models
 plan, interleaved (agile, vehicle, agile, ...) so that both see the same machine load; the
@@ -28,10 +29,14 @@ from ssm.scenario import apply_overrides, load_toml, scenario_from_dict
 from ssm.simulation import MissionLoop
 
 ROOT = Path(__file__).resolve().parents[1]
+CASE4 = ROOT / "examples" / "chapter4_case_study.toml"
 CASES = {
-    "reactive": (ROOT / "examples" / "chapter4_case_study.toml",
-                 {"planner.name": "reactive", "planner.iterations": 150,
-                  "planner.samples": 16}),
+    "reactive": (CASE4, {"planner.name": "reactive", "planner.iterations": 150,
+                         "planner.samples": 16}),
+    "fsoa": (CASE4, {"planner.name": "fsoa", "planner.iterations": 150}),
+    "hybrid": (CASE4, {"planner.name": "hybrid", "planner.iterations": 240,
+                       "planner.branch_levels": 1, "planner.branch_samples": [8],
+                       "planner.inner_iterations": 100, "planner.start_iterations": 3000}),
     "cooperative m=5": (ROOT / "examples" / "chapter6_random_case_study.toml",
                         {"planner.name": "cooperative", "agents.count": 5,
                          "targets.count": 7}),
