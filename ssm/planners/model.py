@@ -222,6 +222,7 @@ def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
                                     curve_kernels.reach(model.k, model.h, model.rc), need)
         vx, vy, vk, vc = cx, cy, ck, cc
         if flown_steps and curve_kernels.predicts_flight(model.rc, model.step):
+            out = flown_steps + 2 * m + 8  # the steps, then every vertex at most twice
             fx, fy = np.empty(out), np.empty(out)
             fk, fc = np.empty(out, dtype=np.int64), np.empty(out, dtype=np.int64)
             m = curve_kernels.fly_l1(x, y, th, model.rc, model.step, flown_steps, cx, cy, ck,
