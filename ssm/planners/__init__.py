@@ -108,8 +108,6 @@ def _params(scenario) -> dict:
 def _turn_radius(scenario) -> float:
     """The vehicle path model's turning radius (0: agile), resolved by the composition
     root (a JSBSim aircraft's is measured)."""
-    if scenario.planner.path_model != "vehicle":
-        return 0.0
     from ssm.build import planning_turn_radius
 
     return planning_turn_radius(scenario)
