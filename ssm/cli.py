@@ -197,7 +197,8 @@ def cmd_check(args) -> int:
     print("  routes: " + (
         f"curves of radius {radius:.1f} m, valued on the vehicle's predicted flight "
         "(planner.path_model 'vehicle')" if radius > 0 else
-        "agile, turning on the spot (planner.path_model 'agile')"), flush=True)
+        f"agile, turning on the spot (planner.path_model '{s.planner.path_model}')"),
+        flush=True)
     _warn(warnings)
     return EXIT_OK
 

@@ -23,7 +23,7 @@ from ssm.planners.jit import kernel
 ARC_STEP = math.pi / 16  # most turn per chord: the chord is within 0.5 % of r of the arc
 ORBIT_TURNS = 8  # most turns of the orbit that ends a short route
 CURVE = -2  # candidate index of a point the turns add (not a planned vertex)
-SEARCH = -1
+SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
 _TWO_PI = 2.0 * math.pi
 _EPS = 1e-9
 

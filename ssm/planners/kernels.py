@@ -27,8 +27,9 @@ import numpy as np
 from numba import types
 from numba.typed import Dict
 
-from ssm.planners.curve_kernels import (
+from ssm.planners.curve_kernels import (  # SEARCH: the kind of a search vertex
     CURVE,
+    SEARCH,
     course_at,
     curve_capacity,
     fly_curve,
@@ -39,8 +40,6 @@ from ssm.planners.curve_kernels import (
     shortest_leg,
 )
 from ssm.planners.jit import kernel
-
-SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
 
 # Memo keys: two independent 64-bit hashes (FNV-1a and a multiply-xorshift mix) of a sequence
 # of integers; a memo hit needs both to agree.
@@ -806,7 +805,7 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
         nv[a] = build_path(seqs[a], n[a], cand_x, cand_y, cand_kind, alive, x0[a], y0[a], need,
                            vx[a], vy[a], vk[a], vc[a], 2 * n[a] + 2 * H + 8)
     if rc > 0.0:
-        vx, vy, vk, vc = _curves(x0, y0, th0, rc, reach(k, h, rc), need, step, H - u0, vx, vy,
+        vx, vy, vk, vc = curves(x0, y0, th0, rc, reach(k, h, rc), need, step, H - u0, vx, vy,
                                  vk, vc, nv)
     if mode == 0:
         q = np.zeros(ti.shape[0])
@@ -823,11 +822,11 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
 
 
 @kernel
-def _curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
+def curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
     """Every agent's route ``v[a, :nv[a]]`` as the vehicle path model flies it: the curve
-    of radius ``rc`` and, where the guidance matters (:func:`predicts_flight`), the flight
-    the vehicle's guidance makes of it over ``steps`` steps (``nv`` is updated to the point
-    counts)."""
+    of radius ``rc`` and, with ``steps`` > 0 where the guidance matters
+    (:func:`predicts_flight`), the flight the vehicle's guidance makes of it over ``steps``
+    steps (``nv`` is updated to the point counts)."""
     m = nv.shape[0]
     cap = curve_capacity(np.max(nv), need, rc)
     cx = np.empty((m, cap))
@@ -837,7 +836,7 @@ def _curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
     for a in range(m):
         nv[a] = fly_curve(x0[a], y0[a], th0[a], rc, vx[a], vy[a], vk[a], vc[a], nv[a], cx[a],
                           cy[a], ck[a], cc[a], cap, rho, need)
-    if not predicts_flight(rc, step):
+    if steps <= 0 or not predicts_flight(rc, step):
         return cx, cy, ck, cc
     cap_f = steps + 2 * np.max(nv) + 8  # the steps, then every vertex at most twice
     fx = np.empty((m, cap_f))
@@ -854,7 +853,7 @@ def _curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
 def _recurve(px, py, th, rc, rho, need, step, steps, bx, by, bk, bc, nb, tx, ty, tk, tc,
              cand_x, cand_y, ti, tj, h):
     """Route ``b[:nb]`` in place as the vehicle path model flies it from pose (px, py, th)
-    for ``steps`` steps (as :func:`_curves`) through its planned vertices, aimed at their
+    for ``steps`` steps (as :func:`curves`) through its planned vertices, aimed at their
     cells' centres again (a monitoring vertex's x_hat, a search vertex's candidate; the
     points an earlier curve or flight added are dropped); ``t`` is scratch. Returns the new
     count."""

@@ -215,19 +215,12 @@ def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
     m = kernels.build_path(seq, len(seq), model.cand_x, model.cand_y, model.cand_kind, alive,
                            x, y, need, vx, vy, vk, vc)
     if model.rc > 0.0:
-        out = curve_kernels.curve_capacity(m, need, model.rc)
-        cx, cy = np.empty(out), np.empty(out)
-        ck, cc = np.empty(out, dtype=np.int64), np.empty(out, dtype=np.int64)
-        m = curve_kernels.fly_curve(x, y, th, model.rc, vx, vy, vk, vc, m, cx, cy, ck, cc, out,
-                                    curve_kernels.reach(model.k, model.h, model.rc), need)
-        vx, vy, vk, vc = cx, cy, ck, cc
-        if flown_steps and curve_kernels.predicts_flight(model.rc, model.step):
-            out = flown_steps + 2 * m + 8  # the steps, then every vertex at most twice
-            fx, fy = np.empty(out), np.empty(out)
-            fk, fc = np.empty(out, dtype=np.int64), np.empty(out, dtype=np.int64)
-            m = curve_kernels.fly_l1(x, y, th, model.rc, model.step, flown_steps, cx, cy, ck,
-                                     cc, m, fx, fy, fk, fc, out)
-            vx, vy, vk, vc = fx, fy, fk, fc
+        nv = np.array([m])
+        vx, vy, vk, vc = kernels.curves(
+            np.array([x]), np.array([y]), np.array([th]), model.rc,
+            curve_kernels.reach(model.k, model.h, model.rc), need, model.step, flown_steps,
+            vx[None, :], vy[None, :], vk[None, :], vc[None, :], nv)
+        vx, vy, vk, vc, m = vx[0], vy[0], vk[0], vc[0], int(nv[0])
     return np.column_stack([vx[:m], vy[:m]]), vk[:m].copy(), vc[:m].copy()
 
 
