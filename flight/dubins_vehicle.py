@@ -23,6 +23,7 @@ does not depend on how a mission's time is cut into ``advance`` calls.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -223,6 +224,22 @@ class DubinsVehicle:
                 f"(x={self._x}, y={self._y}, heading={self._heading})",
             )
         return self.state
+
+    def forecast(self, dt: float, steps: int) -> np.ndarray:
+        """Where the vehicle will be after each of ``steps`` steps of ``dt`` s flying its
+        current plan, (steps, 2): it is deterministic, so a twin flies it ahead. What an
+        evader with knowledge and foresight of the pursuer knows (definition 5.1), and what
+        its plan predicts it will sense (:class:`ssm.vehicle.Forecasting`)."""
+        recorder, self._recorder = self._recorder, None  # the twin records nothing
+        try:
+            twin = copy.deepcopy(self)
+        finally:
+            self._recorder = recorder
+        out = np.empty((int(steps), 2))
+        for s in range(int(steps)):
+            st = twin.advance(dt)
+            out[s] = st.x, st.y
+        return out
 
     # --------------------------------------------------------------------------- extras
 

@@ -25,7 +25,7 @@ class Measurement:
     """One agent's measurement of one step: its footprint cells and per-target report."""
 
     agent: int
-    cell: int | np.ndarray  # its footprint centre: a cell, or (i, j) outside the grid
+    cell: int  # its footprint centre (a centre code, Grid.sensing_centres)
     delta: np.ndarray
     reports: np.ndarray
 
@@ -43,12 +43,11 @@ def measure_each(grid: Grid, sensor: SensorModel, true_cells: np.ndarray,
                  agent_cells: np.ndarray, rng: np.random.Generator) -> list[Measurement]:
     """Every agent's own measurement of this step (section 3.2.2), in agent order."""
     out = []
-    for a, c in enumerate(np.asarray(agent_cells)):
-        centre = c[None, :] if np.ndim(c) else np.array([c])
+    for a, c in enumerate(np.asarray(agent_cells)):  # footprint centres (Grid.sensing_centres)
+        centre = np.array([c])
         delta = grid.footprint_union(centre)
         inside = grid.in_footprint(true_cells, centre)
-        out.append(Measurement(a, c.copy() if np.ndim(c) else int(c), delta,
-                               sensor.measure(true_cells, inside, delta, rng)))
+        out.append(Measurement(a, int(c), delta, sensor.measure(true_cells, inside, delta, rng)))
     return out
 
 
@@ -56,7 +55,7 @@ def combine(measurements: list[Measurement]) -> tuple[np.ndarray, np.ndarray, np
     """The union footprint, the cells of the measuring agents, and per target the first
     report that saw it (NOT_SEEN if none did)."""
     delta = np.unique(np.concatenate([m.delta for m in measurements]))
-    cells = np.array([m.cell for m in measurements], dtype=np.int64)  # ids, or (m, 2) indices
+    cells = np.array([m.cell for m in measurements], dtype=np.int64)  # centre codes
     reports = np.full(len(measurements[0].reports), NOT_SEEN, dtype=np.int64)
     for m in measurements:
         take = (reports == NOT_SEEN) & (m.reports != NOT_SEEN)

@@ -57,8 +57,9 @@ def evasion_path(
     seen: bool = False,
     rng: np.random.Generator | None = None,
 ) -> EvasionPlan:
-    """The foresight evader's path from ``start`` at step ``t0`` against the pursuer cells
-    ``pursuer_cells[s - 1]`` (shape (H,) or (H, m)) at steps t0+1..t0+H.
+    """The foresight evader's path from ``start`` at step ``t0`` against the pursuers'
+    footprint centres ``pursuer_cells[s - 1]`` (shape (H,) or (H, m); centre codes,
+    :meth:`ssm.grid.Grid.sensing_centres`) at steps t0+1..t0+H.
 
     ``seen``: the evader is inside the footprint now and first leaves it as soon as it can.
     Ties (several cells survive equally long) go to the cell farthest (Chebyshev) from the
@@ -135,7 +136,7 @@ def _cells_of(field: int, grid) -> np.ndarray:
 
 
 def _farthest(grid, cells: np.ndarray, ref: np.ndarray, rng: np.random.Generator | None) -> int:
-    d = np.abs(grid.ij(cells)[:, None, :] - grid.ij(np.atleast_1d(ref))[None, :, :]).max(axis=2)
+    d = np.abs(grid.ij(cells)[:, None, :] - grid.centres_ij(ref)[None, :, :]).max(axis=2)
     d = d.min(axis=1)
     best = cells[d == d.max()]
     if rng is not None and len(best) > 1:

@@ -87,23 +87,51 @@ class Grid:
         j = np.minimum(np.maximum(ij[:, 1], 0), self.ny - 1)
         return j * self.nx + i
 
+    @property
+    def centre_pad(self) -> int:
+        """How far outside the grid (in cells) a footprint centre is told apart: at k + 1
+        cells out a footprint covers nothing, as it does anywhere further."""
+        return self.k + 1
+
     def sensing_centres(self, xy: np.ndarray) -> np.ndarray:
-        """Where footprints are centred for vehicles at points ``xy`` (m, 2): their cells
-        (as :meth:`cells_at`) when all are over the arena, else the (m, 2) cell indices
-        (i, j) they are over, outside 0..nx-1 or 0..ny-1 for a vehicle outside the arena,
-        whose footprint then covers only the arena's cells within k of it, or none
+        """Where footprints are centred for vehicles at points ``xy`` (m, 2), as *centre
+        codes* (m,): a vehicle over the arena has its cell's index (as :meth:`cells_at`), one
+        outside it a negative code of the cell indices (i, j) it is over (:meth:`centre_codes`),
+        whose footprint covers only the arena's cells within k of it, or none
         (docs/decisions.md D64). A point on the arena's edge is over its edge cell."""
-        ij = np.floor(xy / self.h).astype(np.int64)
+        xy = np.asarray(xy, dtype=float)
         over = (xy >= 0.0) & (xy <= (self.length, self.width))
         if over.all():
             return self.cells_at(xy)
+        ij = np.floor(xy / self.h).astype(np.int64)
         top = (self.nx - 1, self.ny - 1)
-        return np.where(over, np.minimum(ij, top), ij)
+        return self.centre_codes(np.where(over, np.minimum(ij, top), ij))
+
+    def centre_codes(self, ij: np.ndarray) -> np.ndarray:
+        """Centre codes of cell indices ``ij`` (m, 2): ``j nx + i`` inside the grid, and
+        ``-1 - ((j + P) (nx + 2P) + i + P)`` outside it with (i, j) clamped to P =
+        :attr:`centre_pad` cells beyond the edge (the same footprint: none). One int per
+        vehicle, so per-step arrays of centres keep the shape (steps, m) they have inside."""
+        ij = np.asarray(ij, dtype=np.int64).reshape(-1, 2)
+        i, j = ij[:, 0], ij[:, 1]
+        inside = (i >= 0) & (i < self.nx) & (j >= 0) & (j < self.ny)
+        p = self.centre_pad
+        ic = np.clip(i, -p, self.nx - 1 + p) + p
+        jc = np.clip(j, -p, self.ny - 1 + p) + p
+        return np.where(inside, j * self.nx + i, -1 - (jc * (self.nx + 2 * p) + ic))
 
     def centres_ij(self, centres: np.ndarray) -> np.ndarray:
-        """(m, 2) cell indices of footprint centres given as cells (m,) or indices (m, 2)."""
-        c = np.asarray(centres)
-        return c if c.ndim == 2 else self._ij[c]
+        """(m, 2) cell indices of footprint centres given as centre codes (m,)
+        (:meth:`sensing_centres`; cells are their own codes)."""
+        c = np.atleast_1d(np.asarray(centres, dtype=np.int64))
+        if (c >= 0).all():
+            return self._ij[c]
+        p = self.centre_pad
+        q = -1 - c
+        out = np.stack([q % (self.nx + 2 * p) - p, q // (self.nx + 2 * p) - p], axis=1)
+        inside = c >= 0
+        out[inside] = self._ij[c[inside]]
+        return out
 
     # -------------------------------------------------------------- neighbours
 
@@ -149,16 +177,18 @@ class Grid:
         return self._footprint_table[c]
 
     def footprint_union(self, cells: np.ndarray) -> np.ndarray:
-        """Delta for several vehicles: the union of their footprints, sorted; ``cells`` may
-        be footprint centres as (m, 2) cell indices (:meth:`sensing_centres`)."""
-        c = np.asarray(cells)
-        if c.ndim == 2:
-            return np.unique(np.concatenate([self._block(int(i), int(j)) for i, j in c]))
+        """Delta for several vehicles: the union of their footprints, sorted; ``cells`` are
+        footprint centres (centre codes, :meth:`sensing_centres`; cells are their own)."""
+        c = np.asarray(cells, dtype=np.int64)
+        if (c < 0).any():
+            blocks = [self._footprint_table[int(x)] if x >= 0 else self._block(*ij)
+                      for x, ij in zip(c, self.centres_ij(c))]
+            return np.unique(np.concatenate(blocks))
         if len(c) == 1:
             return self._footprint_table[int(c[0])]
         return np.unique(np.concatenate([self._footprint_table[int(x)] for x in c]))
 
-    def _block(self, i: int, j: int) -> np.ndarray:
+    def _block(self, i: int | np.integer, j: int | np.integer) -> np.ndarray:
         """The (2k+1)^2 block centred on cell indices (i, j), clipped to the grid (empty
         when it lies wholly outside)."""
         k = self.k
@@ -168,7 +198,7 @@ class Grid:
 
     def in_footprint(self, cells: np.ndarray, centres: np.ndarray) -> np.ndarray:
         """For each cell in ``cells``: is it inside the footprint of any of ``centres``
-        (cells, or (m, 2) cell indices as :meth:`sensing_centres` gives)?"""
+        (centre codes, :meth:`sensing_centres`)?"""
         a = self._ij[cells][:, None, :]
         b = self.centres_ij(centres)[None, :, :]
         return (np.abs(a - b).max(axis=2) <= self.k).any(axis=1)

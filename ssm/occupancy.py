@@ -243,11 +243,15 @@ class PackedLayout:
     # -- the footprints of a path
 
     def step_masks(self, centres: np.ndarray | Sequence) -> list[tuple[int, int]]:
-        """(clear, seen) masks of each step of a pursuer path given as the cells of the vehicles
-        per step: shape (steps,) for one pursuer or (steps, m) for m pursuers (union footprint
-        Delta of section 3.2.2)."""
+        """(clear, seen) masks of each step of a pursuer path given as the footprint centres
+        of the vehicles per step (centre codes, :meth:`ssm.grid.Grid.sensing_centres`):
+        shape (steps,) for one pursuer or (steps, m) for m pursuers (union footprint Delta of
+        section 3.2.2)."""
         centres = np.asarray(centres, dtype=np.int64)
         clear, seen = self.clear, self.seen
+        if (centres < 0).any():  # a vehicle outside the arena (D64): its masks on demand
+            g, n = self.model.grid, self.n_targets
+            clear, seen = _CentreMasks(clear, g, n, 0), _CentreMasks(seen, g, n, 1)
         if centres.ndim == 1:
             return [(clear[c], seen[c]) for c in centres.tolist()]
         out = []
@@ -363,6 +367,31 @@ def _masks(nx: int, ny: int, h: float, k: int, n: int):
         clear.append(valid & ~s)
     blocks = tuple(valid_one << (lam * stride) for lam in range(n))
     return tuple(clear), tuple(seen), blocks, valid
+
+
+class _CentreMasks:
+    """The (clear, seen)[which] masks of footprint centres by centre code: the layout's
+    table for cells, :func:`_outside_masks` for codes outside the grid."""
+
+    def __init__(self, table: tuple[int, ...], grid: Grid, n: int, which: int) -> None:
+        self.table, self.grid, self.n, self.which = table, grid, n, which
+
+    def __getitem__(self, c: int) -> int:
+        if c >= 0:
+            return self.table[c]
+        g = self.grid
+        return _outside_masks(g.nx, g.ny, g.h, g.k, self.n, c)[self.which]
+
+
+@lru_cache(maxsize=4096)
+def _outside_masks(nx: int, ny: int, h: float, k: int, n: int, code: int) -> tuple[int, int]:
+    grid = Grid(nx, ny, h, k)
+    _, _, _, valid = _masks(nx, ny, h, k, n)
+    one = np.zeros(grid.n_cells, dtype=bool)
+    one[grid.footprint_union(np.array([code]))] = True
+    stride = (ny + 1) * (nx + 1)
+    s = _pack_single(grid, one) * sum(1 << (lam * stride) for lam in range(n))
+    return valid & ~s, s
 
 
 # ----------------------------------------------------------------- plans -> cells per step

@@ -297,7 +297,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
         crossing_steps(arena.cell_size, targets.speed, time.dt)
     planner = PlannerConfig(
         common["name"], common["horizon"], common["replan_period"], tuple(sorted(params.items())),
-        _path_model(common, agents, targets.kind, planner_raw), common["path_radius"],
+        _path_model(common, agents, planner_raw), common["path_radius"],
     )
     belief = BeliefConfig(**read_table(top["belief"], _BELIEF, "belief"))
     output = OutputConfig(**read_table(top["output"], _OUTPUT, "output"))
@@ -310,25 +310,23 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
     return scenario
 
 
-def _path_model(common: dict[str, Any], agents: AgentConfig, targets: str,
-                raw: dict[str, Any]) -> str:
+def _path_model(common: dict[str, Any], agents: AgentConfig, raw: dict[str, Any]) -> str:
     """planner.path_model, its default resolved: 'vehicle' when the planner can plan curves
-    (random targets) and the vehicle has a turning limit (Dubins or JSBSim), else 'agile'.
+    and the vehicle has a turning limit (Dubins or JSBSim), else 'agile'.
     'vehicle' for a vehicle without a turning limit (kinematic, or an autopilot over MAVLink)
     plans at planner.path_radius, or as the agile model when none is given (radius 0)."""
     from ssm.planners import CURVE_PLANNERS
 
     name, given = common["name"], common["path_model"]
     turning = agents.vehicle_kind in ("dubins", "jsbsim")
-    curves = name in CURVE_PLANNERS and targets == "random"
+    curves = name in CURVE_PLANNERS
     if given is None:
         return "vehicle" if turning and curves else "agile"
     if given == "vehicle":
         if not curves:
             raise ConfigError(
-                f"planner.path_model = 'vehicle' is not available for planner.name = '{name}' "
-                f"with targets.kind = '{targets}' yet; allowed: 'agile', or random targets "
-                f"with a planner among {', '.join(CURVE_PLANNERS)}")
+                f"planner.path_model = 'vehicle' is not available for planner.name = '{name}'; "
+                f"allowed: 'agile', or a planner among {', '.join(CURVE_PLANNERS)}")
     elif "path_radius" in raw:
         raise ConfigError(
             f"planner.path_radius = {describe(common['path_radius'])} with planner.path_model = "

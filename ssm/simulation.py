@@ -525,7 +525,7 @@ class EvasiveMissionLoop(MissionLoop):
         t = k * self.dt
         agent_cells, delta, inside, reports = self._measure(k)
         self.maps.correct(delta, reports)
-        self.evaders.observe(k, inside, grid.cells_at(self.poses[:, :2]))
+        self.evaders.observe(k, inside, agent_cells)
         seen = reports != NOT_SEEN
         events = []
         for lam in np.flatnonzero(seen != self.seen):
@@ -589,7 +589,20 @@ class EvasiveMissionLoop(MissionLoop):
         return predicted_seen(self.maps, cells, self.step_index)
 
     def _pursuer_cells(self, plan: Plan) -> np.ndarray:
-        """The pursuers' cells at the next H steps (what the foresight evaders know)."""
+        """The pursuers' footprint centres at the next H steps (what the foresight evaders
+        know, definition 5.1): where the vehicles will fly if they all can say
+        (:class:`ssm.vehicle.Forecasting`; sensing physically, D64), else their plans' paths
+        flown as the kinematic vehicle flies them (:meth:`_planned_cells`; D65)."""
+        from ssm.vehicle import Forecasting
+
+        if not all(isinstance(v, Forecasting) for v in self.vehicles):
+            return self._planned_cells(plan)
+        xy = np.stack([v.forecast(self.dt, self.horizon_steps) for v in self.vehicles], axis=1)
+        codes = self.grid.sensing_centres(xy.reshape(-1, 2))
+        return codes.reshape(self.horizon_steps, len(self.vehicles))
+
+    def _planned_cells(self, plan: Plan) -> np.ndarray:
+        """The cells of the kinematic vehicle flying the plan's paths at the next H steps."""
         from ssm.occupancy import planned_cells
 
         return planned_cells(self.grid, plan.paths, self.dt, self.horizon_steps)
@@ -731,7 +744,7 @@ def run_mission(
 
 def _detecting_agent(grid: Grid, cell: int, agent_cells: np.ndarray) -> int:
     """The first agent whose footprint contains ``cell`` (-1 if none); ``agent_cells`` are
-    the footprint centres (cells, or cell indices, :meth:`Grid.sensing_centres`)."""
+    the footprint centres (centre codes, :meth:`Grid.sensing_centres`)."""
     hits = np.flatnonzero(np.all(np.abs(grid.centres_ij(agent_cells) - grid.ij(cell)) <= grid.k,
                                  axis=1))
     return int(hits[0]) if len(hits) else -1

@@ -171,7 +171,7 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
 
     def _measure(self, k: int):
         grid = self.grid
-        agent_cells = grid.cells_at(self.poses[:, :2])
+        agent_cells = grid.sensing_centres(self.poses[:, :2])
         ms = measure_each(grid, self.sensor, self.true_cells, agent_cells, self.rngs["sensor"])
         for a, group in enumerate(neighbours(self.poses[:, :2], self.scenario.agents.comm_range)):
             if k > 0:
@@ -222,7 +222,7 @@ class TeamEvasiveMissionLoop(_TeamRounds, EvasiveMissionLoop):
         cells = planned_cells(self.grid, paths, self.dt, self.horizon_steps)
         return predicted_seen(self.agent_maps[a], cells, self.step_index)
 
-    def _pursuer_cells(self, plan: Plan) -> np.ndarray:
+    def _planned_cells(self, plan: Plan) -> np.ndarray:
         """The pursuers' cells at the next H steps, each along the path it flies: a pursuer
         that did not replan in this round is part-way along its earlier one."""
         k, h = self.step_index, self.horizon_steps

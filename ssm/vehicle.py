@@ -123,6 +123,18 @@ class Vehicle(Protocol):
     def state(self) -> VehicleState: ...
 
 
+@runtime_checkable
+class Forecasting(Protocol):
+    """A vehicle that can say where its current plan will take it: ``forecast(dt, steps)``
+    gives its positions (steps, 2) after each of the next ``steps`` steps of ``dt`` s,
+    without moving it. The evasive loop gives the foresight evaders (definition 5.1) and the
+    plan's predicted detections what the vehicle will really fly where every vehicle can
+    forecast (a deterministic model such as the Dubins vehicle), else the plan's path flown
+    as the kinematic vehicle would (docs/decisions.md D65)."""
+
+    def forecast(self, dt: float, steps: int) -> np.ndarray: ...
+
+
 class KinematicVehicle:
     """The thesis's vehicle (section 3.2.1): no inertia, it moves along the straight
     segments of its path at the path's speed and holds position at the path's end."""

@@ -179,7 +179,8 @@ def _cooperative(scenario, grid, rng):
         from ssm.planners.dynamic import JointDynamicPlanner
 
         return JointDynamicPlanner(schedule, rng, p["warm_start"], independent,
-                                   p["independent_start"], restarts)
+                                   p["independent_start"], restarts,
+                                   turn_radius=_turn_radius(scenario))
     from ssm.planners.cooperative import CooperativePlanner
 
     return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],
@@ -194,7 +195,9 @@ def _noncooperative(scenario, grid, rng):
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import DynamicPlanner
 
-        return NonCooperativePlanner(lambda: DynamicPlanner(schedule, rng), own_only=False)
+        r = _turn_radius(scenario)
+        return NonCooperativePlanner(lambda: DynamicPlanner(schedule, rng, turn_radius=r),
+                                     own_only=False)
     from ssm.planners.policies import ReactivePlanner
 
     p = _params(scenario)
@@ -206,7 +209,7 @@ def _noncooperative(scenario, grid, rng):
 def _dynamic(scenario, grid, rng):
     from ssm.planners.dynamic import DynamicPlanner
 
-    return DynamicPlanner(_schedule(_params(scenario)), rng)
+    return DynamicPlanner(_schedule(_params(scenario)), rng, turn_radius=_turn_radius(scenario))
 
 
 def _fixed_pattern(scenario, grid, rng):
@@ -359,8 +362,9 @@ def check_planner_targets(name: str, kind: str) -> None:
         )
 
 
-# The planners that can plan with the vehicle path model (D63): those of random targets.
-CURVE_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative")
+# The planners that can plan with the vehicle path model (D63, D65): all but the fixed
+# patterns (the lawnmower and the guaranteed-search pattern are geometry of their own).
+CURVE_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
 COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
 TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 

@@ -178,7 +178,7 @@ def leg_end(px, py, th, r, run, side, turn, straight):
 
 @kernel
 def fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, out_x, out_y, out_k, out_c, cap, rho=0.0,
-              need=0.0):
+              need=0.0, stop=math.inf):
     """The route through vertices ``v[:n]`` (kinds ``vk``, candidates ``vc``) flown from
     pose (x0, y0, th0) at turning radius ``r`` > 0, into ``out``; returns the point count
     (at most ``cap``: a longer route is cut there).
@@ -190,12 +190,15 @@ def fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, out_x, out_y, out_k, out_c, cap
 
     A fixed wing cannot hold at the last vertex: a route shorter than ``need`` metres goes
     on as an orbit of radius r turning towards the last vertex, as far as ``need`` (or
-    ``ORBIT_TURNS`` turns: a tiny orbit is a hold, as in the agile model)."""
+    ``ORBIT_TURNS`` turns: a tiny orbit is a hold, as in the agile model).
+
+    With ``stop`` the route ends at the first vertex at least ``stop`` metres along it (what
+    a flight of a known length can use)."""
     px, py, th = x0, y0, th0
     m = 0
     length = 0.0
     for s in range(n):
-        if m >= cap:
+        if m >= cap or length >= stop:
             break
         tx, ty = vx[s], vy[s]
         if math.hypot(tx - px, ty - py) > max(rho, _EPS):

@@ -17,6 +17,11 @@ Shared with chapter 4 (nothing copied): the candidates -- the search cells C_s o
 what is left of the previous plan), the add/prune/swap/null mutations of section 4.4.2 and the
 joint mutation of section 6.2.4, the vehicle kinematics and the temperature schedule and
 acceptance test of Algorithm 5 (:mod:`ssm.planners.kernels`).
+
+With the vehicle path model (``turn_radius`` > 0, docs/decisions.md D63-D65) a base
+trajectory is flown as the curve of that radius and valued on the vehicle's predicted flight
+of it, footprints sensing physically (outside the arena only what they overlap); the plan
+handed to the vehicle is the curve. r -> 0 is the agile model's plan.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ssm.occupancy import OccupancyMaps
-from ssm.planners import evasive_kernels, kernels
+from ssm.planners import curve_kernels, evasive_kernels, kernels
 from ssm.planners.base import Plan, PlanningState
 from ssm.planners.joint_memory import JointMemory, state_seed
 from ssm.planners.model import PlanModel, pack
@@ -51,9 +56,11 @@ class DynamicPlanner:
 
     name = "dynamic"
 
-    def __init__(self, schedule: Schedule, rng: np.random.Generator) -> None:
+    def __init__(self, schedule: Schedule, rng: np.random.Generator,
+                 turn_radius: float = 0.0) -> None:
         self.schedule = schedule
         self.rng = rng
+        self.turn_radius = turn_radius  # > 0: the vehicle path model (D63, D65)
         self._previous: tuple[float, PlanModel, np.ndarray] | None = None
 
     def plan(self, state: PlanningState) -> Plan:
@@ -62,10 +69,12 @@ class DynamicPlanner:
         maps = getattr(state, "maps", None)
         if maps is None:
             raise ValueError("the dynamic planner needs occupancy maps (targets.kind = 'evasive')")
-        model = PlanModel.from_state(state, 0.0)
+        model = PlanModel.from_state(state, 0.0, turn_radius=self.turn_radius)
         objective = self.objective(model, maps, getattr(state, "step", 0))
         kernels.seed(int(self.rng.integers(2**31 - 1)))
         starts = [model.nearest_tour()]
+        if model.rc > 0.0:
+            starts.append(model.nearest_tour(along_curve=True))
         if self._previous is not None:
             rest = _remaining(self._previous, state.time, model)
             if len(rest):
@@ -90,10 +99,12 @@ class DynamicPlanner:
 
 def within_horizon(model: PlanModel, seq: np.ndarray) -> np.ndarray:
     """``seq`` up to the vertex the vehicle is heading for when the horizon ends (the rest
-    cannot change the value, and the loop re-plans at the horizon at the latest)."""
+    cannot change the value, and the loop re-plans at the horizon at the latest); for the
+    vehicle path model up to the last vertex its guidance can look at by then
+    (:func:`ssm.planners.evasive_kernels.key_length`)."""
     pts = np.column_stack([model.cand_x[seq], model.cand_y[seq]])
     legs = np.hypot(*np.diff(np.vstack([[model.x0, model.y0], pts]), axis=0).T)
-    reached = np.cumsum(legs) < model.H * model.step - 1e-9
+    reached = np.cumsum(legs) < evasive_kernels.key_length(model.H, model.step, model.rc) - 1e-9
     return seq[: int(reached.sum()) + 1]
 
 
@@ -111,8 +122,9 @@ class DynamicObjective:
 
     def _args(self) -> tuple:
         m = self.model
-        return (m.cand_x, m.cand_y, m.xs, m.ys, m.H, m.step, m.h, m.nx, m.ny, m.k, self.rows,
-                self.t0, self.tx)
+        rho = curve_kernels.reach(m.k, m.h, m.rc)
+        return (m.cand_x, m.cand_y, m.xs, m.ys, m.ths, m.rc, rho, m.H, m.step, m.h, m.nx, m.ny,
+                m.k, self.rows, self.t0, self.tx)
 
     def __call__(self, plan: np.ndarray | Sequence[np.ndarray]) -> float:
         seqs = [plan] if isinstance(plan, np.ndarray) else list(plan)
@@ -159,8 +171,9 @@ class JointDynamicPlanner(JointMemory):
 
     def __init__(self, schedule: Schedule, rng: np.random.Generator, warm_start: bool = True,
                  independent: Schedule | None = None, independent_start: bool = True,
-                 restarts: int = 1) -> None:
+                 restarts: int = 1, turn_radius: float = 0.0) -> None:
         self.schedule = schedule
+        self.turn_radius = turn_radius  # > 0: the vehicle path model (D63, D65)
         self.independent = schedule if independent is None else independent
         self.salt = int(rng.integers(2**31 - 1))
         self.warm_start = warm_start
@@ -172,7 +185,7 @@ class JointDynamicPlanner(JointMemory):
         if maps is None:
             raise ValueError("the joint dynamic planner needs occupancy maps (evasive targets)")
         agents = tuple(range(state.n_agents))
-        model = PlanModel.from_state(state, 0.0, agents=agents)
+        model = PlanModel.from_state(state, 0.0, agents=agents, turn_radius=self.turn_radius)
         rng = np.random.default_rng(state_seed(state, self.salt))
         kernels.seed(int(rng.integers(2**31 - 1)))
         step = getattr(state, "step", 0)

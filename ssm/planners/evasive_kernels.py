@@ -8,6 +8,10 @@ Delta, the (2k+1)^2 block of :meth:`ssm.grid.Grid.footprint`, touches 2k+1 rows 
 (eq. 3.10) is a shift-and-or of every row, so a step costs a few word operations per target,
 against whole-map operations in :class:`ssm.occupancy.PackedLayout` (which the evader and the
 fixed pattern keep using; the tests hold both to the set-based computation).
+
+The pursuers' footprint centres per step are centre codes (:meth:`ssm.grid.Grid.sensing_centres`):
+a cell inside the grid, a negative code outside it, where a vehicle of the vehicle path
+model (rc > 0, docs/decisions.md D63-D65) senses only the cells its footprint overlaps.
 """
 
 from __future__ import annotations
@@ -17,6 +21,14 @@ import math
 import numpy as np
 
 from ssm.planners import kernels
+from ssm.planners.curve_kernels import (
+    CURVE,
+    SEARCH,
+    curve_capacity,
+    fly_curve,
+    fly_l1,
+    predicts_flight,
+)
 from ssm.planners.jit import kernel
 
 _ONE = np.uint64(1)
@@ -89,6 +101,34 @@ def _spread(m, tmp, valid, lo, hi):
             m[j, q] = tmp[j, q]
             count += _popcount(tmp[j, q])
     return count, jl, jh
+
+
+@kernel
+def _centre_ij(c, nx, k):
+    """The cell indices (i, j) of centre code ``c`` (:meth:`ssm.grid.Grid.centres_ij`)."""
+    if c >= 0:
+        return c % nx, c // nx
+    p = k + 1
+    q = -1 - c
+    return q % (nx + 2 * p) - p, q // (nx + 2 * p) - p
+
+
+@kernel
+def _centre_code(x, y, h, nx, ny, k):
+    """The centre code of a vehicle at (x, y) over or outside the arena
+    (:meth:`ssm.grid.Grid.sensing_centres`: on the edge it is over the edge cell)."""
+    i = math.floor(x / h)
+    j = math.floor(y / h)
+    if 0.0 <= x <= nx * h:
+        i = min(i, nx - 1)
+    if 0.0 <= y <= ny * h:
+        j = min(j, ny - 1)
+    if 0 <= i < nx and 0 <= j < ny:
+        return j * nx + i
+    p = k + 1
+    ic = min(max(i, -p), nx - 1 + p) + p
+    jc = min(max(j, -p), ny - 1 + p) + p
+    return -1 - (jc * (nx + 2 * p) + ic)
 
 
 @kernel
@@ -281,11 +321,12 @@ def _step_one_word(maps, count, bounds, union, cells, u, spread, valid, nx, k):
     n, ny, _ = maps.shape
     ulo, uhi = ny, -1  # the union footprint's rows
     for a in range(cells.shape[1]):
-        ci = cells[u, a] % nx
-        cj = cells[u, a] // nx
-        bits = _span(ci - k, ci + k, 0)
+        ci, cj = _centre_ij(cells[u, a], nx, k)
         jl = max(cj - k, 0)
         jh = min(cj + k, ny - 1)
+        if jl > jh:  # a vehicle too far outside the arena to sense any of it
+            continue
+        bits = _span(ci - k, ci + k, 0)
         for j in range(jl, jh + 1):
             union[j, 0] |= bits
         ulo = min(ulo, jl)
@@ -402,8 +443,7 @@ def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
     for u in range(H):
         t = t0 + u + 1
         for a in range(m):  # the footprint of pursuer a: rows[a], columns in spans[a]
-            ci = cells[u, a] % nx
-            cj = cells[u, a] // nx
+            ci, cj = _centre_ij(cells[u, a], nx, k)
             rows[a, 0] = max(cj - k, 0)
             rows[a, 1] = min(cj + k, ny - 1)
             for q in range(nw):
@@ -443,25 +483,31 @@ def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
 
 
 @kernel
-def joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny):
-    """The vehicles' cells at steps 1..H (H, m), agent a flying straight from (x0[a], y0[a])
-    through the candidate centres ``seqs[a, :n[a]]`` at ``step`` metres per step and holding at
-    the last one (the kinematic vehicle of section 3.2.1, like
-    :func:`ssm.occupancy.planned_cells`)."""
+def joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k):
+    """The vehicles' footprint centres at steps 1..H (H, m). Agile path model (rc = 0):
+    agent a flies straight from (x0[a], y0[a]) through the candidate centres
+    ``seqs[a, :n[a]]`` at ``step`` metres per step and holds at the last one (the kinematic
+    vehicle of section 3.2.1, like :func:`ssm.occupancy.planned_cells`). Vehicle path model
+    (rc > 0): it flies them from course th0[a] as the curve of radius rc and, where the
+    guidance matters, as the vehicle's predicted flight (:func:`_curve_centres`)."""
     m = n.shape[0]
     out = np.empty((H, m), dtype=np.int64)
     for a in range(m):
-        _agent_cells(seqs[a], n[a], cand_x, cand_y, x0[a], y0[a], step, h, nx, ny, out[:, a])
+        _agent_cells(seqs[a], n[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc, rho, step, h,
+                     nx, ny, k, out[:, a])
     return out
 
 
 @kernel
-def _agent_cells(seq, na, cand_x, cand_y, x0, y0, step, h, nx, ny, out):
+def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, rho, step, h, nx, ny, k, out):
     vx = np.empty(na)
     vy = np.empty(na)
     for s in range(na):
         vx[s] = cand_x[seq[s]]
         vy[s] = cand_y[seq[s]]
+    if rc > 0.0:
+        _curve_centres(seq, na, vx, vy, x0, y0, th0, rc, rho, step, h, nx, ny, k, out)
+        return
     px, py, seg = x0, y0, 0
     for u in range(out.shape[0]):
         px, py, seg = kernels._advance(px, py, seg, vx, vy, na, step)
@@ -470,7 +516,51 @@ def _agent_cells(seq, na, cand_x, cand_y, x0, y0, step, h, nx, ny, out):
 
 
 @kernel
-def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step, h, nx, ny):
+def _curve_centres(seq, na, vx, vy, x0, y0, th0, rc, rho, step, h, nx, ny, k, out):
+    """:func:`_agent_cells` for the vehicle path model: the route through ``v[:na]`` as the
+    curve of radius rc (:func:`ssm.planners.curve_kernels.fly_curve`), and for rc of a step
+    or more the flight the vehicle's L1 guidance makes of it
+    (:func:`ssm.planners.curve_kernels.fly_l1`), whose position after each step is where the
+    footprint is centred then (physically: outside the arena it covers what it overlaps)."""
+    H = out.shape[0]
+    need = H * step
+    # the vertices the flight can use within the horizon (as the memo key, _key)
+    far = key_length(H, step, rc)
+    used, px, py, flown = 0, x0, y0, 0.0
+    while used < na and flown < far:
+        flown += math.hypot(vx[used] - px, vy[used] - py)
+        px, py = vx[used], vy[used]
+        used += 1
+    kinds = np.full(used, SEARCH, dtype=np.int64)
+    cap = curve_capacity(used, need, rc)
+    cx = np.empty(cap)
+    cy = np.empty(cap)
+    ck = np.empty(cap, dtype=np.int64)
+    cc = np.empty(cap, dtype=np.int64)
+    nc = fly_curve(x0, y0, th0, rc, vx, vy, kinds, seq, used, cx, cy, ck, cc, cap, rho, need,
+                   far)
+    if predicts_flight(rc, step):
+        cap_f = H + 2 * nc + 8
+        fx = np.empty(cap_f)
+        fy = np.empty(cap_f)
+        fk = np.empty(cap_f, dtype=np.int64)
+        fc = np.empty(cap_f, dtype=np.int64)
+        nf = fly_l1(x0, y0, th0, rc, step, H, cx, cy, ck, cc, nc, fx, fy, fk, fc, cap_f)
+        u = 0
+        for p in range(nf):  # the points after each step carry the CURVE mark
+            if fc[p] == CURVE and fk[p] == SEARCH and u < H:
+                out[u] = _centre_code(fx[p], fy[p], h, nx, ny, k)
+                u += 1
+        return
+    px, py, seg = x0, y0, 0
+    for u in range(H):
+        px, py, seg = kernels._advance(px, py, seg, cx, cy, nc, step)
+        out[u] = _centre_code(px, py, h, nx, ny, k)
+
+
+@kernel
+def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, rho, step,
+                  h, nx, ny, k):
     """``cells`` holds the current plan's cells: recompute the columns of the agents whose
     sequence the mutation changed (one, or two after a segment swap)."""
     for a in range(n_trial.shape[0]):
@@ -480,30 +570,34 @@ def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, ste
             same = trial[a, s] == cur[a, s]
             s += 1
         if not same:
-            _agent_cells(trial[a], n_trial[a], cand_x, cand_y, x0[a], y0[a], step, h, nx, ny,
-                         cells[:, a])
+            _agent_cells(trial[a], n_trial[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc, rho,
+                         step, h, nx, ny, k, cells[:, a])
 
 
 @kernel
-def _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws):
-    cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+def _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0, t0, tx,
+           out, ws):
+    cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k)
     _steps(rows0, cells, t0, tx, nx, k, out, ws, _rule())
     return -float(out.sum()) / H
 
 
-def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx):
+def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0,
+                  t0, tx):
     """V(chi) of section 5.3.1, -(dT / T) sum_{s=1..H} sum_lam E_lam(t_i + s), of the joint
     plan ``seqs[a, :n[a]]`` (one agent: the single-pursuer value)."""
     out = np.empty(H, dtype=np.int64)
     ws = _workspace(rows0, n.shape[0], k)
-    return _value(seqs, n, cand_x, cand_y, x0, y0, H, step, h, nx, ny, k, rows0, t0, tx, out, ws)
+    return _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0,
+                  t0, tx, out, ws)
 
 
 @kernel
 def _key(seqs, n, cand_x, cand_y, x0, y0, need):
     """The memo key (:func:`ssm.planners.kernels.mix`) of the part of a plan its value
     depends on: each agent's vertices up to the one it heads for when it has flown ``need``
-    metres (the horizon), the rest never being reached."""
+    metres (the horizon; for the vehicle path model a margin more, :func:`key_length`), the
+    rest never being reached."""
     a, b = kernels.HASH0
     for ag in range(n.shape[0]):
         px, py, flown = x0[ag], y0[ag], 0.0
@@ -516,6 +610,15 @@ def _key(seqs, n, cand_x, cand_y, x0, y0, need):
             a, b = kernels.mix(a, b, c + 1)
         a, b = kernels.mix(a, b, 0)  # the end of one agent's part
     return a, b
+
+
+@kernel
+def key_length(H, step, rc):
+    """How far along its vertices (straight, m) a plan's value can depend on: the horizon's
+    H steps; for the vehicle path model (rc > 0) also the guidance's look-ahead (L1 = 2 rc)
+    and the acceptance radius rc beyond it -- the curve is no shorter than the straight
+    legs, so the straight length covers every vertex the flight uses."""
+    return H * step + (4.0 * rc if rc > 0.0 else 0.0)
 
 
 @kernel
@@ -541,8 +644,8 @@ def _first_change(cells, ref_cells):
 
 
 @kernel
-def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, H, step,
-                   h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
+def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, th0, rc,
+                   rho, H, step, h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
     """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation
     of section 6.2.4 (one agent: the mutations of section 4.4.2) and a geometric temperature
     schedule; returns the best plan seen, its lengths, its value (never worse than ``seqs0``)
@@ -574,10 +677,11 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     cur = np.empty((m, cap), dtype=np.int64)
     n_cur = n0.copy()
     kernels.copy_plan(cur, n_cur, seqs0, n0)
-    need = H * step
+    need = key_length(H, step, rc)
     # the cells of the plan the checkpoints are of, and the current plan's while known (a
     # memo hit leaves an accepted plan's cells uncomputed)
-    ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, H, step, h, nx, ny)
+    ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny,
+                            k)
     full = _rule()
     if resume:
         maps, _, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
@@ -615,11 +719,11 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
             have_cells = True
             if cur_known:
                 cells[:] = cur_cells
-                _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, step,
-                              h, nx, ny)
+                _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0,
+                              rc, rho, step, h, nx, ny, k)
             else:
-                cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, H, step, h, nx,
-                                       ny)
+                cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, th0, rc, rho, H,
+                                       step, h, nx, ny, k)
             cells_key = _cells_key(cells)
             at = kernels.slot_of(paths, cells_key)
             found = at >= 0 and paths[3][at]

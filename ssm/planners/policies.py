@@ -414,7 +414,7 @@ def _warm_up_evasive() -> None:
     # one joint plan compiles the one annealing kernel that every evasive planner shares
     from ssm.grid import Grid
     from ssm.occupancy import OccupancyMaps, OccupancyModel
-    from ssm.planners.dynamic import EvasivePlanningState, JointDynamicPlanner
+    from ssm.planners.dynamic import DynamicPlanner, EvasivePlanningState, JointDynamicPlanner
 
     grid = Grid(5, 5, 4.0, 2)
     maps = OccupancyMaps.at_cells(OccupancyModel(grid, 2), [12, 3])
@@ -424,4 +424,7 @@ def _warm_up_evasive() -> None:
         p_unknown=maps.maps.any(axis=0).astype(float), known=(), degrade=np.ones(1),
         trigger="initial", maps=maps, step=0)
     tiny = Schedule(2, 0.3, 0.003)
-    JointDynamicPlanner(tiny, np.random.default_rng(0), independent=tiny).plan(state)
+    rng = np.random.default_rng(0)
+    for r in (0.0, 5.0):  # the agile and the vehicle path model (D63, D65)
+        JointDynamicPlanner(tiny, rng, independent=tiny, turn_radius=r).plan(state)
+        DynamicPlanner(tiny, rng, turn_radius=r).plan(state.restricted_to((0,)))

@@ -17,7 +17,7 @@ def test_over_the_arena_the_centres_are_the_cells():
 
 def test_just_outside_only_the_overlapped_edge_cells_are_sensed():
     centres = GRID.sensing_centres(np.array([[-5.0, 50.0]]))  # cell column i = -2
-    assert centres.tolist() == [[-2, 12]]
+    assert centres[0] < 0 and GRID.centres_ij(centres).tolist() == [[-2, 12]]
     delta = GRID.footprint_union(centres)
     i, j = delta % 25, delta // 25
     assert set(i.tolist()) == {0} and set(j.tolist()) == {10, 11, 12, 13, 14}
@@ -44,7 +44,7 @@ def test_far_outside_nothing_is_sensed_and_nothing_is_seen():
 def test_one_vehicle_outside_and_one_inside_sense_their_own_overlaps():
     xy = np.array([[-5.0, 50.0], [50.0, 50.0]])
     centres = GRID.sensing_centres(xy)
-    assert centres.shape == (2, 2)
+    assert centres.shape == (2,) and centres[0] < 0 and centres[1] == GRID.cell_at(50, 50)
     delta = GRID.footprint_union(centres)
     expected = np.union1d(GRID.footprint_union(centres[:1]), GRID.footprint(GRID.cell_at(50, 50)))
     assert np.array_equal(delta, expected)
