@@ -55,6 +55,7 @@ class FlyInput:
     n_agents: int
     initial_headings: list[float | None]
     scenario: Any = None
+    path_radius_m: float = 0.0  # the vehicle path model's radius the run planned with (D66)
 
 
 # ----------------------------------------------------------------------------- loading
@@ -151,7 +152,7 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
                 w.prob_map = p_b[int(np.argmin(np.abs(t_b - w.t0)))].astype(float)
     headings = _initial_headings(folder, n_agents)
     return FlyInput("run", folder, speed, dt, grid, grid_source, windows, n_agents, headings,
-                    scenario=sc)
+                    scenario=sc, path_radius_m=_path_radius(folder))
 
 
 def _load_plan(path: Path, expected: str) -> FlyInput:
@@ -218,6 +219,17 @@ def _read_json(path: Path) -> dict[str, Any]:
         return {}
 
 
+def _path_radius(folder: Path) -> float:
+    """The turning radius a run's planners planned with (its summary's ``path_radius_m``;
+    0: the agile path model, or no summary)."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        return 0.0
+    r = summary.get("path_radius_m", 0.0) if summary.get("path_model") == "vehicle" else 0.0
+    return float(r) if isinstance(r, int | float) and math.isfinite(r) and r > 0 else 0.0
+
+
 def _initial_headings(folder: Path, n_agents: int) -> list[float | None]:
     """Headings at step 0 from trace.csv (None where it is missing)."""
     trace = folder / "trace.csv"
@@ -262,9 +274,9 @@ def assess(
     agents, tracks = [], []
     for a in range(inp.n_agents):
         wins = [w for w in inp.windows if w.agent == a]
-        planned = fly_planned(wins, inp.speed, dt)
-        fault = None
         h0 = inp.initial_headings[a] if a < len(inp.initial_headings) else None
+        planned = fly_planned(wins, inp.speed, dt, inp.path_radius_m, h0)
+        fault = None
         try:
             flown = fly_windows(wins, vehicle.make(a), inp.speed, dt, h0, progress)
         except VehicleFault as exc:

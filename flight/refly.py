@@ -3,7 +3,8 @@
 Each agent's plans (:class:`Window`: the path a replan handed the vehicle, and how long it
 flew it) are handed to a fresh vehicle in order, as the closed loop did, and the vehicle's
 state is sampled every ``sample_dt``. The same windows flown by the thesis's kinematic
-vehicle are the "planned" track: what the planner assumed would happen.
+vehicle (the agile path model), or by the Dubins vehicle whose guidance the vehicle path model
+predicts, are the "planned" track: what the planner assumed would happen.
 
 The vehicle comes from a :class:`FlyVehicle`, built by the composition root
 (:func:`ssm.build.fly_vehicle`) from the run's own scenario, so this module flies Dubins
@@ -141,6 +142,21 @@ def fly_windows(
     )  # fmt: skip
 
 
-def fly_planned(windows: list[Window], speed: float, sample_dt: float) -> Samples:
-    """The windows flown by the thesis's kinematic vehicle: what the planner assumed."""
+def fly_planned(windows: list[Window], speed: float, sample_dt: float,
+                path_radius: float = 0.0, initial_heading: float | None = None) -> Samples:
+    """What the planner assumed would happen: the windows flown by the thesis's kinematic
+    vehicle (the agile path model), or with the vehicle path model's ``path_radius`` > 0 by
+    the Dubins vehicle of that radius from ``initial_heading`` -- the vehicle whose guidance
+    the planner predicted (docs/decisions.md D66)."""
+    if path_radius > 0.0:
+        from flight.dubins_vehicle import DubinsVehicle
+
+        return _planned(fly_windows(windows, DubinsVehicle(speed, path_radius), speed,
+                                    sample_dt, initial_heading))
     return fly_windows(windows, KinematicVehicle(speed), speed, sample_dt)
+
+
+def _planned(samples: Samples) -> Samples:
+    """A planned track carries no bank, load or orbit samples (those are the flown
+    vehicle's)."""
+    return Samples(samples.t, samples.xy)

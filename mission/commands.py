@@ -272,11 +272,18 @@ def route_problems(args, scenario, route: np.ndarray, speed: float,
     who = f"{fv.label} (r_c {r:.1f} m: {fv.sources['turn_radius_m']})"
     out = []
     slack = 0.5 * scenario.arena.cell_size if scenario is not None else 0.0
-    short = short_legs(route, r, slack)
+    # the vehicle path model valued its waypoints on how this guidance flies them (D66):
+    # legs too short for the turns are part of that plan, but its acceptance radius is r_c
+    planned_flight = scenario is not None and scenario.planner.path_model == "vehicle"
+    short = [] if planned_flight else short_legs(route, r, slack)
     if short:
         out.append(f"{len(short)} of {len(route) - 1} legs are shorter than the turns of {who} "
                    "need; they will be flown late, wide or not at all")
-    if args.acceptance_radius < 0.5 * r:
+    if planned_flight and not 0.5 * r <= args.acceptance_radius <= 1.5 * r:
+        out.append(f"--acceptance-radius {args.acceptance_radius:g} m is not about the "
+                   f"turning radius of {who}, the acceptance radius the vehicle path model "
+                   "planned the turns with: the aircraft will not fly the planned flight")
+    elif args.acceptance_radius < 0.5 * r:
         out.append(f"--acceptance-radius {args.acceptance_radius:g} m is below half the "
                    f"turning radius of {who}: the aircraft overshoots each waypoint and "
                    "circles back; about r_c is usual")

@@ -1,17 +1,16 @@
-"""The vehicle path model of the planners (compiled): a planned vertex sequence flown by a
-vehicle with a minimum turning radius r, as the dense polyline the planning kernels time,
-sweep and hand to the vehicle (docs/decisions.md D63).
+"""The vehicle path model of the planners (compiled, docs/decisions.md D63, D66): a planned
+waypoint sequence flown by a vehicle with a minimum turning radius r.
 
-From its pose the vehicle reaches each vertex in turn by a turn at radius r followed by a
-straight line (a Dubins CS path to a point with free final heading). A vertex inside the
-turning circle on the side it lies is reached by the shorter of a CS path turning the other
-way and a straight run on the current course until the vertex is on the turning circle,
-then the turn (S C). The next vertex starts from the course the vehicle arrives with, so
-the route is curvature-bounded (radius >= r) and tangent-continuous throughout.
+* The predicted flight (:func:`fly_l1`): the Dubins vehicle's L1 guidance (ArduPlane's law)
+  flying the waypoints, integrated on the distance flown -- where the planners' footprints
+  are, step by step, when they value a base trajectory.
+* Turning distances (:func:`shortest_leg`): the shortest way from a pose to within a reach
+  of a point (a Dubins CS path with free final heading, or straight-then-turn inside the
+  turning circle), for the first base trajectory nearest along the vehicle's turns
+  (:func:`ssm.planners.kernels.nearest_tour`).
 
-Arcs are emitted as chords of at most ``ARC_STEP`` of turn; their points carry the kind
-SEARCH and the candidate index ``CURVE``, the vertices keep theirs. As r -> 0 the route is
-the polyline of the vertices.
+The points the flight adds carry the kind SEARCH and the candidate index ``CURVE``; the
+waypoints keep theirs.
 """
 
 from __future__ import annotations
@@ -20,9 +19,7 @@ import math
 
 from ssm.planners.jit import kernel
 
-ARC_STEP = math.pi / 16  # most turn per chord: the chord is within 0.5 % of r of the arc
-ORBIT_TURNS = 8  # most turns of the orbit that ends a short route
-CURVE = -2  # candidate index of a point the turns add (not a planned vertex)
+CURVE = -2  # candidate index of a point the flight adds (not a planned vertex)
 SEARCH = -1  # kind of a search vertex; a monitoring vertex's kind is its known-target index
 _TWO_PI = 2.0 * math.pi
 _EPS = 1e-9
@@ -51,30 +48,6 @@ def _cs(px, py, th, side, r, tx, ty):
     leave = phi_t - side * beta
     turn = _ccw(side * (leave - phi0))
     return turn, math.sqrt(max(dc * dc - r * r, 0.0))
-
-
-@kernel
-def _arc_points(px, py, th, side, r, turn, out_x, out_y, out_k, out_c, m, cap):
-    """Emit the chords of a turn of ``turn`` rad from pose (px, py, th); returns the pose at
-    its end and the new count."""
-    sn, cs = math.sin(th), math.cos(th)
-    cx = px - side * r * sn
-    cy = py + side * r * cs
-    pieces = math.ceil(turn / ARC_STEP - 1e-9)
-    if pieces <= 0:
-        return px, py, th, m
-    d = side * turn / pieces
-    cd, sd = math.cos(d), math.sin(d)
-    ox, oy = px - cx, py - cy  # the radius vector, rotated chord by chord
-    for _ in range(pieces):
-        ox, oy = ox * cd - oy * sd, ox * sd + oy * cd
-        if m < cap:
-            out_x[m] = cx + ox
-            out_y[m] = cy + oy
-            out_k[m] = SEARCH
-            out_c[m] = CURVE
-            m += 1
-    return cx + ox, cy + oy, th + side * turn, m
 
 
 @kernel
@@ -177,61 +150,6 @@ def leg_end(px, py, th, r, run, side, turn, straight):
 
 
 @kernel
-def fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, out_x, out_y, out_k, out_c, cap, rho=0.0,
-              need=0.0, stop=math.inf):
-    """The route through vertices ``v[:n]`` (kinds ``vk``, candidates ``vc``) flown from
-    pose (x0, y0, th0) at turning radius ``r`` > 0, into ``out``; returns the point count
-    (at most ``cap``: a longer route is cut there).
-
-    A vertex is reached where the route first comes within ``rho`` of it (the point there
-    is the route's vertex): the footprint covers a cell from a distance, so the route need
-    not loop to pass over the centre. Of the near CS path, the far CS path and the
-    straight-then-turn path, the shortest to that point is flown.
-
-    A fixed wing cannot hold at the last vertex: a route shorter than ``need`` metres goes
-    on as an orbit of radius r turning towards the last vertex, as far as ``need`` (or
-    ``ORBIT_TURNS`` turns: a tiny orbit is a hold, as in the agile model).
-
-    With ``stop`` the route ends at the first vertex at least ``stop`` metres along it (what
-    a flight of a known length can use)."""
-    px, py, th = x0, y0, th0
-    m = 0
-    length = 0.0
-    for s in range(n):
-        if m >= cap or length >= stop:
-            break
-        tx, ty = vx[s], vy[s]
-        if math.hypot(tx - px, ty - py) > max(rho, _EPS):
-            best, b_run, b_side, b_turn, b_str = shortest_leg(px, py, th, r, tx, ty, rho)
-            if b_run > _EPS:
-                px += b_run * math.cos(th)
-                py += b_run * math.sin(th)
-                if (b_turn > 0.0 or b_str > _EPS) and m < cap:
-                    out_x[m], out_y[m], out_k[m], out_c[m] = px, py, SEARCH, CURVE
-                    m += 1
-            px, py, th, m = _arc_points(px, py, th, b_side, r, b_turn, out_x, out_y, out_k,
-                                        out_c, m, cap)
-            if b_str > _EPS:
-                px += b_str * math.cos(th)
-                py += b_str * math.sin(th)
-            elif m > 0 and out_c[m - 1] == CURVE and b_turn > 0.0:
-                m -= 1  # the turn ends on the vertex: the vertex replaces its last chord
-            length += best
-        if m < cap:
-            out_x[m], out_y[m], out_k[m], out_c[m] = px, py, vk[s], vc[s]
-            m += 1
-    if length < need and m < cap:
-        side = 1.0
-        if n > 0:
-            dx, dy = vx[n - 1] - px, vy[n - 1] - py
-            side = -1.0 if math.cos(th) * dy - math.sin(th) * dx < 0.0 else 1.0
-        turn = min((need - length) / r, ORBIT_TURNS * _TWO_PI)
-        px, py, th, m = _arc_points(px, py, th, side, r, turn, out_x, out_y, out_k, out_c, m,
-                                    cap)
-    return m
-
-
-@kernel
 def _straight_then_turn(px, py, th, side, r, tx, ty):
     """For (tx, ty) inside the turning circle on ``side``: the straight run (m) on course
     ``th`` after which it lies on the circle, and the turn (rad) that then reaches it."""
@@ -270,17 +188,13 @@ def reach(k, h, r):
     return min(max(k - 0.5, 0.0) * h, r)
 
 
-@kernel
-def curve_capacity(n, need, r):
-    """Most points :func:`fly_curve` makes of ``n`` vertices (a full turn before each) and
-    an orbit of ``need`` metres at radius ``r``."""
-    orbit = min(need / (r * ARC_STEP), ORBIT_TURNS * _TWO_PI / ARC_STEP)
-    return n * (int(_TWO_PI / ARC_STEP) + 3) + int(orbit) + 10
-
-
 # ------------------------------------------------------------------ the predicted flight
 
 L1_DAMPING = 0.75  # the Dubins vehicle's (and ArduPlane's) L1 damping; K = 4 damping^2
+# The replica updates its guidance at least every metre flown (the Dubins vehicle's 50 Hz is
+# 0.4 m at 20 m/s): every 4 m, a waypoint behind the vehicle was turned to the other way in
+# a quarter of the plans at r = 20 m (D66).
+GUIDANCE_STEP = 1.0
 _SIN_CAPTURE = math.sqrt(0.5)
 _COS_INDECISION = math.cos(0.9 * math.pi)  # |eta| beyond 0.9 pi: keep the turn (ArduPlane)
 
@@ -292,14 +206,44 @@ def _sin_eta(px, py, c, s, ax, ay, ux, uy, l1):
     rx, ry = px - ax, py - ay
     xtrack = ux * ry - uy * rx
     along = ux * rx + uy * ry
-    dist_a = math.hypot(rx, ry)
-    if dist_a > l1 and along < -_SIN_CAPTURE * dist_a:  # behind the leg: fly to its start
+    d2 = rx * rx + ry * ry
+    if d2 > l1 * l1 and along < 0.0 and along * along > 0.5 * d2:
+        # behind the leg (more than 45 deg off it, beyond L1): fly to its start
+        dist_a = math.sqrt(d2)
         return (c * -ry - s * -rx) / dist_a, (c * -rx + s * -ry) / dist_a
     s1 = -max(-_SIN_CAPTURE, min(_SIN_CAPTURE, xtrack / l1))
     c1 = math.sqrt(1.0 - s1 * s1)
     s2 = c * uy - s * ux
     c2 = c * ux + s * uy
     return s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+
+
+@kernel
+def _loiter_curvature(px, py, c, s, cx, cy, r, l1, gain):
+    """The curvature (1/m) of flight.guidance's loiter demand (ArduPlane's L1 loiter, the
+    Dubins vehicle's default: radius 2 r counter-clockwise about (cx, cy)) for a vehicle at
+    (px, py) on course (c, s), per V^2 (the speed cancels), bounded by 1 / r."""
+    radius = 2.0 * r
+    rx, ry = px - cx, py - cy
+    rho = math.hypot(rx, ry)
+    if rho > 1e-9:
+        ux, uy = rx / rho, ry / rho
+    else:  # on the centre: any radial direction works, take the course's
+        ux, uy = c, s
+    v_radial = c * ux + s * uy
+    v_tangent = ux * s - uy * c  # + when circling counter-clockwise
+    # sin of eta_cap = atan2(v_tangent, -v_radial) clamped to +-90 deg ((c, s) is a unit
+    # vector, so its components are eta_cap's sine and cosine)
+    sin_cap = v_tangent if v_radial <= 0.0 else (1.0 if v_tangent >= 0.0 else -1.0)
+    k_capture = gain / l1 * sin_cap
+    error = rho - radius
+    omega = 2.0 * L1_DAMPING / l1  # 2 pi / period, per V
+    k_pd = omega * omega * error + 2.0 * L1_DAMPING * omega * v_radial
+    if v_radial > 0.0 and v_tangent < 0.0:  # leaving the wrong way round
+        k_pd = max(k_pd, 0.0)
+    k_circle = k_pd + v_tangent * v_tangent / max(0.5 * radius, radius + error)
+    k = k_capture if error > 0.0 and k_capture < k_circle else k_circle
+    return max(-1.0 / r, min(1.0 / r, k))
 
 
 @kernel
@@ -316,15 +260,19 @@ def fly_l1(x0, y0, th0, r, step, steps, rx, ry, rk, rc, n, out_x, out_y, out_k, 
     from pose (x0, y0, th0): its L1 guidance with the vehicle's defaults (L1 = 2 r, damping
     0.75, acceptance radius r, lateral acceleration at most V^2 / r; flight.dubins_vehicle,
     flight.guidance), integrated on the distance flown (the speed cancels) with guidance
-    updates every r / 4 metres at most. ``out`` gets the position after each of ``steps``
-    steps of ``step`` metres, and each route vertex (kind SEARCH or a target's, candidate
-    index not CURVE) where the guidance passes it; after them the vertices not reached, as
-    planned. Returns the point count (at most ``cap``)."""
+    updates every r / 4 and every GUIDANCE_STEP metres at most; past the last vertex it
+    loiters about it (:func:`_loiter_curvature`). ``out`` gets the position after each of
+    ``steps`` steps of ``step`` metres, and each route vertex (kind SEARCH or a target's,
+    candidate index not CURVE) where the guidance passes it; after them the vertices not
+    reached, as planned. Returns the point count (at most ``cap``)."""
     l1 = 2.0 * r
     gain = 4.0 * L1_DAMPING * L1_DAMPING
     accept = max(r, l1 / gain)
-    sub = max(1, math.ceil(4.0 * step / r))
+    sub = max(1, math.ceil(4.0 * step / r), math.ceil(step / GUIDANCE_STEP))
     ds = step / sub
+    k_max = 1.0 / r
+    ct_max, st_max = math.cos(k_max * ds), math.sin(k_max * ds)  # a turn at the limit
+    accept2 = accept * accept
     px, py = x0, y0
     c, s = math.cos(th0), math.sin(th0)
     ax, ay = x0, y0
@@ -343,7 +291,7 @@ def fly_l1(x0, y0, th0, r, step, steps, rx, ry, rk, rc, n, out_x, out_y, out_k, 
                         ux, uy = (bx - ax) / length, (by - ay) / length
                     fresh = False
                 if length > 1e-9 and ((px - ax) * ux + (py - ay) * uy < length
-                                      and math.hypot(bx - px, by - py) > accept):
+                                      and (bx - px) ** 2 + (by - py) ** 2 > accept2):
                     break
                 if rc[leg] != CURVE and m < cap:
                     out_x[m], out_y[m], out_k[m], out_c[m] = px, py, rk[leg], rc[leg]
@@ -361,15 +309,20 @@ def fly_l1(x0, y0, th0, r, step, steps, rx, ry, rk, rc, n, out_x, out_y, out_k, 
                 last_s, last_c = se, ce
                 if ce < 0.0:  # |eta| clamped to 90 deg
                     se = 1.0 if se >= 0.0 else -1.0
-                curv = max(-1.0 / r, min(1.0 / r, gain / l1 * se))
+                curv = max(-k_max, min(k_max, gain / l1 * se))
+            elif n > 0:  # past the last vertex: ArduPlane's loiter about it, as the vehicle
+                curv = _loiter_curvature(px, py, c, s, rx[n - 1], ry[n - 1], r, l1, gain)
             else:
-                curv = 0.5 / r  # orbiting the last vertex (at twice r, counter-clockwise)
+                curv = 0.5 / r
             turn = curv * ds
             if abs(turn) < 1e-12:
                 px += ds * c
                 py += ds * s
             else:
-                ct, st = math.cos(turn), math.sin(turn)
+                if curv == k_max or curv == -k_max:
+                    ct, st = ct_max, st_max if curv > 0.0 else -st_max
+                else:
+                    ct, st = math.cos(turn), math.sin(turn)
                 c2, s2 = c * ct - s * st, s * ct + c * st
                 px += (s2 - s) / curv
                 py -= (c2 - c) / curv

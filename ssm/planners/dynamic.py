@@ -18,10 +18,10 @@ what is left of the previous plan), the add/prune/swap/null mutations of section
 joint mutation of section 6.2.4, the vehicle kinematics and the temperature schedule and
 acceptance test of Algorithm 5 (:mod:`ssm.planners.kernels`).
 
-With the vehicle path model (``turn_radius`` > 0, docs/decisions.md D63-D65) a base
-trajectory is flown as the curve of that radius and valued on the vehicle's predicted flight
-of it, footprints sensing physically (outside the arena only what they overlap); the plan
-handed to the vehicle is the curve. r -> 0 is the agile model's plan.
+With the vehicle path model (``turn_radius`` > 0, docs/decisions.md D63-D66) a base
+trajectory's waypoints are valued on the vehicle's predicted flight of them (its guidance at
+that turning radius), footprints sensing physically (outside the arena only what they
+overlap); the plan handed to the vehicle is the waypoints. r -> 0 is the agile model's plan.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ssm.occupancy import OccupancyMaps
-from ssm.planners import curve_kernels, evasive_kernels, kernels
+from ssm.planners import evasive_kernels, kernels
 from ssm.planners.base import Plan, PlanningState
 from ssm.planners.joint_memory import JointMemory, state_seed
 from ssm.planners.model import PlanModel, pack
@@ -122,9 +122,8 @@ class DynamicObjective:
 
     def _args(self) -> tuple:
         m = self.model
-        rho = curve_kernels.reach(m.k, m.h, m.rc)
-        return (m.cand_x, m.cand_y, m.xs, m.ys, m.ths, m.rc, rho, m.H, m.step, m.h, m.nx, m.ny,
-                m.k, self.rows, self.t0, self.tx)
+        return (m.cand_x, m.cand_y, m.xs, m.ys, m.ths, m.rc, m.H, m.step, m.h, m.nx, m.ny, m.k,
+                self.rows, self.t0, self.tx)
 
     def __call__(self, plan: np.ndarray | Sequence[np.ndarray]) -> float:
         seqs = [plan] if isinstance(plan, np.ndarray) else list(plan)

@@ -11,7 +11,7 @@ fixed pattern keep using; the tests hold both to the set-based computation).
 
 The pursuers' footprint centres per step are centre codes (:meth:`ssm.grid.Grid.sensing_centres`):
 a cell inside the grid, a negative code outside it, where a vehicle of the vehicle path
-model (rc > 0, docs/decisions.md D63-D65) senses only the cells its footprint overlaps.
+model (rc > 0, docs/decisions.md D63-D66) senses only the cells its footprint overlaps.
 """
 
 from __future__ import annotations
@@ -21,14 +21,7 @@ import math
 import numpy as np
 
 from ssm.planners import kernels
-from ssm.planners.curve_kernels import (
-    CURVE,
-    SEARCH,
-    curve_capacity,
-    fly_curve,
-    fly_l1,
-    predicts_flight,
-)
+from ssm.planners.curve_kernels import CURVE, SEARCH, fly_l1, predicts_flight
 from ssm.planners.jit import kernel
 
 _ONE = np.uint64(1)
@@ -483,30 +476,30 @@ def _steps_words(rows0, cells, t0, tx, nx, k, out, ws):
 
 
 @kernel
-def joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k):
+def joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k):
     """The vehicles' footprint centres at steps 1..H (H, m). Agile path model (rc = 0):
     agent a flies straight from (x0[a], y0[a]) through the candidate centres
     ``seqs[a, :n[a]]`` at ``step`` metres per step and holds at the last one (the kinematic
     vehicle of section 3.2.1, like :func:`ssm.occupancy.planned_cells`). Vehicle path model
-    (rc > 0): it flies them from course th0[a] as the curve of radius rc and, where the
-    guidance matters, as the vehicle's predicted flight (:func:`_curve_centres`)."""
+    (rc > 0): where the guidance matters, the vehicle's predicted flight of them from course
+    th0[a] (:func:`_flight_centres`)."""
     m = n.shape[0]
     out = np.empty((H, m), dtype=np.int64)
     for a in range(m):
-        _agent_cells(seqs[a], n[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc, rho, step, h,
-                     nx, ny, k, out[:, a])
+        _agent_cells(seqs[a], n[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc, step, h, nx,
+                     ny, k, out[:, a])
     return out
 
 
 @kernel
-def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, rho, step, h, nx, ny, k, out):
+def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, step, h, nx, ny, k, out):
     vx = np.empty(na)
     vy = np.empty(na)
     for s in range(na):
         vx[s] = cand_x[seq[s]]
         vy[s] = cand_y[seq[s]]
     if rc > 0.0:
-        _curve_centres(seq, na, vx, vy, x0, y0, th0, rc, rho, step, h, nx, ny, k, out)
+        _flight_centres(seq, na, vx, vy, x0, y0, th0, rc, step, h, nx, ny, k, out)
         return
     px, py, seg = x0, y0, 0
     for u in range(out.shape[0]):
@@ -516,50 +509,41 @@ def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, rho, step, h, nx, ny,
 
 
 @kernel
-def _curve_centres(seq, na, vx, vy, x0, y0, th0, rc, rho, step, h, nx, ny, k, out):
-    """:func:`_agent_cells` for the vehicle path model: the route through ``v[:na]`` as the
-    curve of radius rc (:func:`ssm.planners.curve_kernels.fly_curve`), and for rc of a step
-    or more the flight the vehicle's L1 guidance makes of it
-    (:func:`ssm.planners.curve_kernels.fly_l1`), whose position after each step is where the
-    footprint is centred then (physically: outside the arena it covers what it overlaps)."""
+def _flight_centres(seq, na, vx, vy, x0, y0, th0, rc, step, h, nx, ny, k, out):
+    """:func:`_agent_cells` for the vehicle path model (D66): the waypoints ``v[:na]`` the
+    flight can use within the horizon (:func:`key_length`) flown by the vehicle's L1
+    guidance (:func:`ssm.planners.curve_kernels.fly_l1`) for rc of a step or more -- its
+    position after each step is where the footprint is centred then (physically: outside
+    the arena it covers what it overlaps) --, else as the polyline."""
     H = out.shape[0]
-    need = H * step
-    # the vertices the flight can use within the horizon (as the memo key, _key)
     far = key_length(H, step, rc)
-    used, px, py, flown = 0, x0, y0, 0.0
-    while used < na and flown < far:
-        flown += math.hypot(vx[used] - px, vy[used] - py)
+    used, px, py, dist = 0, x0, y0, 0.0
+    while used < na and dist < far:
+        dist += math.hypot(vx[used] - px, vy[used] - py)
         px, py = vx[used], vy[used]
         used += 1
-    kinds = np.full(used, SEARCH, dtype=np.int64)
-    cap = curve_capacity(used, need, rc)
-    cx = np.empty(cap)
-    cy = np.empty(cap)
-    ck = np.empty(cap, dtype=np.int64)
-    cc = np.empty(cap, dtype=np.int64)
-    nc = fly_curve(x0, y0, th0, rc, vx, vy, kinds, seq, used, cx, cy, ck, cc, cap, rho, need,
-                   far)
-    if predicts_flight(rc, step):
-        cap_f = H + 2 * nc + 8
-        fx = np.empty(cap_f)
-        fy = np.empty(cap_f)
-        fk = np.empty(cap_f, dtype=np.int64)
-        fc = np.empty(cap_f, dtype=np.int64)
-        nf = fly_l1(x0, y0, th0, rc, step, H, cx, cy, ck, cc, nc, fx, fy, fk, fc, cap_f)
-        u = 0
-        for p in range(nf):  # the points after each step carry the CURVE mark
-            if fc[p] == CURVE and fk[p] == SEARCH and u < H:
-                out[u] = _centre_code(fx[p], fy[p], h, nx, ny, k)
-                u += 1
+    if not predicts_flight(rc, step):
+        px, py, seg = x0, y0, 0
+        for u in range(H):
+            px, py, seg = kernels._advance(px, py, seg, vx, vy, used, step)
+            out[u] = _centre_code(px, py, h, nx, ny, k)
         return
-    px, py, seg = x0, y0, 0
-    for u in range(H):
-        px, py, seg = kernels._advance(px, py, seg, cx, cy, nc, step)
-        out[u] = _centre_code(px, py, h, nx, ny, k)
+    kinds = np.full(used, SEARCH, dtype=np.int64)
+    cap_f = H + used + 8  # the steps, then every waypoint once
+    fx = np.empty(cap_f)
+    fy = np.empty(cap_f)
+    fk = np.empty(cap_f, dtype=np.int64)
+    fc = np.empty(cap_f, dtype=np.int64)
+    nf = fly_l1(x0, y0, th0, rc, step, H, vx, vy, kinds, seq, used, fx, fy, fk, fc, cap_f)
+    u = 0
+    for p in range(nf):  # the points after each step carry the CURVE mark
+        if fc[p] == CURVE and u < H:
+            out[u] = _centre_code(fx[p], fy[p], h, nx, ny, k)
+            u += 1
 
 
 @kernel
-def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, rho, step,
+def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, step,
                   h, nx, ny, k):
     """``cells`` holds the current plan's cells: recompute the columns of the agents whose
     sequence the mutation changed (one, or two after a segment swap)."""
@@ -570,25 +554,25 @@ def _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0
             same = trial[a, s] == cur[a, s]
             s += 1
         if not same:
-            _agent_cells(trial[a], n_trial[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc, rho,
+            _agent_cells(trial[a], n_trial[a], cand_x, cand_y, x0[a], y0[a], th0[a], rc,
                          step, h, nx, ny, k, cells[:, a])
 
 
 @kernel
-def _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0, t0, tx,
+def _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k, rows0, t0, tx,
            out, ws):
-    cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k)
+    cells = joint_cells(seqs, n, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k)
     _steps(rows0, cells, t0, tx, nx, k, out, ws, _rule())
     return -float(out.sum()) / H
 
 
-def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0,
+def dynamic_value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k, rows0,
                   t0, tx):
     """V(chi) of section 5.3.1, -(dT / T) sum_{s=1..H} sum_lam E_lam(t_i + s), of the joint
     plan ``seqs[a, :n[a]]`` (one agent: the single-pursuer value)."""
     out = np.empty(H, dtype=np.int64)
     ws = _workspace(rows0, n.shape[0], k)
-    return _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny, k, rows0,
+    return _value(seqs, n, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k, rows0,
                   t0, tx, out, ws)
 
 
@@ -614,10 +598,10 @@ def _key(seqs, n, cand_x, cand_y, x0, y0, need):
 
 @kernel
 def key_length(H, step, rc):
-    """How far along its vertices (straight, m) a plan's value can depend on: the horizon's
-    H steps; for the vehicle path model (rc > 0) also the guidance's look-ahead (L1 = 2 rc)
-    and the acceptance radius rc beyond it -- the curve is no shorter than the straight
-    legs, so the straight length covers every vertex the flight uses."""
+    """How far along its waypoints (m) a plan's value can depend on: the horizon's H steps;
+    for the vehicle path model (rc > 0) also the acceptance radius rc within which the
+    guidance turns to the next waypoint, with as much again to spare (the flight, shorter
+    than its waypoints' legs only where it cuts a corner, uses no waypoint beyond)."""
     return H * step + (4.0 * rc if rc > 0.0 else 0.0)
 
 
@@ -645,7 +629,7 @@ def _first_change(cells, ref_cells):
 
 @kernel
 def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x0, y0, th0, rc,
-                   rho, H, step, h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
+                   H, step, h, nx, ny, k, rows0, t0, tx, resume=True, early=True):
     """Algorithm 5 on the dynamic objective (:func:`dynamic_value`) with the joint mutation
     of section 6.2.4 (one agent: the mutations of section 4.4.2) and a geometric temperature
     schedule; returns the best plan seen, its lengths, its value (never worse than ``seqs0``)
@@ -680,8 +664,7 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
     need = key_length(H, step, rc)
     # the cells of the plan the checkpoints are of, and the current plan's while known (a
     # memo hit leaves an accepted plan's cells uncomputed)
-    ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, rho, H, step, h, nx, ny,
-                            k)
+    ref_cells = joint_cells(cur, n_cur, cand_x, cand_y, x0, y0, th0, rc, H, step, h, nx, ny, k)
     full = _rule()
     if resume:
         maps, _, count, _, _, _, _, _, bounds = _start_one_word(rows0, ws)
@@ -720,9 +703,9 @@ def anneal_dynamic(seqs0, n0, cap, iterations, t_start, t_end, cand_x, cand_y, x
             if cur_known:
                 cells[:] = cur_cells
                 _update_cells(cells, trial, n_trial, cur, n_cur, cand_x, cand_y, x0, y0, th0,
-                              rc, rho, step, h, nx, ny, k)
+                              rc, step, h, nx, ny, k)
             else:
-                cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, th0, rc, rho, H,
+                cells[:] = joint_cells(trial, n_trial, cand_x, cand_y, x0, y0, th0, rc, H,
                                        step, h, nx, ny, k)
             cells_key = _cells_key(cells)
             at = kernels.slot_of(paths, cells_key)

@@ -31,12 +31,9 @@ from ssm.planners.curve_kernels import (  # SEARCH: the kind of a search vertex
     CURVE,
     SEARCH,
     course_at,
-    curve_capacity,
-    fly_curve,
     fly_l1,
     leg_end,
     predicts_flight,
-    reach,
     shortest_leg,
 )
 from ssm.planners.jit import kernel
@@ -381,20 +378,22 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
     Each rollout's sum is still built by the same additions, and the mean adds them in
     rollout order, so the value is the per-rollout one bit for bit.
 
-    With the vehicle path model (turning radius ``rc`` > 0) the routes are dense curves
-    (:mod:`ssm.planners.curve_kernels`) and a route re-planned on a loss is flown as a curve
-    from the vehicle's pose then (through its vertices' cells, ``cand_x``, ``cand_y``)."""
+    With the vehicle path model (turning radius ``rc`` > 0) the routes are the vehicle's
+    predicted flights of its waypoints (:func:`flights`), and a route re-planned on a loss is
+    flown again from the vehicle's pose then (through its vertices' cells, ``cand_x``,
+    ``cand_y``)."""
     m = x0.shape[0]
     n_known = ti.shape[0]
     m_roll = uniforms.shape[0]
     if m_roll == 0:
         raise ValueError("the reactive value needs at least one rollout")
-    cap = max(2 * np.max(n) + 2 * H + 8, 16)  # the routes' points (``cap_c``: a curve's)
+    cap = max(2 * np.max(n) + 2 * H + 8, 16)  # the routes' points (``cap_c``: a branch's)
     cap_c = cap
-    if rc > 0.0:
-        cap_c = curve_capacity(np.max(n) + 2 * H + 8, H * step, rc)
-        # a predicted flight holds its steps, the vertices it passes and those it does not
-        cap = np.max(n) + 3 * H + 16 if predicts_flight(rc, step) else cap_c
+    if rc > 0.0 and predicts_flight(rc, step):
+        # a predicted flight holds its steps, the vertices it passes and those it does not,
+        # and a branch's flight the steps left and the vertices of its route
+        cap = np.max(n) + 3 * H + 16
+        cap_c = cap + H + 16
     # each agent's original monitoring sequence (for its complement)
     mon_x = np.empty((m, cap))
     mon_y = np.empty((m, cap))
@@ -581,10 +580,10 @@ def reactive_sum_joint(x0, y0, vx, vy, vkind, vcand, n, H, step, h, nx, ny, k, p
                 if m1 < 0:  # eq. 4.9 between equal routes: keep chi^r
                     continue
                 if rc > 0.0:
-                    m1 = _recurve(px[a], py[a], course_at(px[a], py[a], seg[a], bx[a], by[a],
-                                                          nb[a], 0.0),
-                                  rc, reach(k, h, rc), (H - u) * step, step, H - u, c1x, c1y,
-                                  c1k, c1c, m1, r1x, r1y, r1k, r1c, cand_x, cand_y, ti, tj, h)
+                    m1 = _reflight(px[a], py[a], course_at(px[a], py[a], seg[a], bx[a], by[a],
+                                                            nb[a], 0.0),
+                                   rc, step, H - u, c1x, c1y, c1k, c1c, m1, r1x, r1y, r1k, r1c,
+                                   cand_x, cand_y, ti, tj, h)
                 m1 = min(m1, cap)  # past the horizon: the tail of unreached vertices
                 for lam in range(n_known):
                     q[lam] = 1.0 if alive[lam] else 0.0
@@ -805,8 +804,7 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
         nv[a] = build_path(seqs[a], n[a], cand_x, cand_y, cand_kind, alive, x0[a], y0[a], need,
                            vx[a], vy[a], vk[a], vc[a], 2 * n[a] + 2 * H + 8)
     if rc > 0.0:
-        vx, vy, vk, vc = curves(x0, y0, th0, rc, reach(k, h, rc), need, step, H - u0, vx, vy,
-                                 vk, vc, nv)
+        vx, vy, vk, vc = flights(x0, y0, th0, rc, step, H - u0, vx, vy, vk, vc, nv)
     if mode == 0:
         q = np.zeros(ti.shape[0])
         for lam in range(ti.shape[0]):
@@ -822,41 +820,33 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
 
 
 @kernel
-def curves(x0, y0, th0, rc, rho, need, step, steps, vx, vy, vk, vc, nv):
-    """Every agent's route ``v[a, :nv[a]]`` as the vehicle path model flies it: the curve
-    of radius ``rc`` and, with ``steps`` > 0 where the guidance matters
-    (:func:`predicts_flight`), the flight the vehicle's guidance makes of it over ``steps``
-    steps (``nv`` is updated to the point counts)."""
-    m = nv.shape[0]
-    cap = curve_capacity(np.max(nv), need, rc)
-    cx = np.empty((m, cap))
-    cy = np.empty((m, cap))
-    ck = np.empty((m, cap), dtype=np.int64)
-    cc = np.empty((m, cap), dtype=np.int64)
-    for a in range(m):
-        nv[a] = fly_curve(x0[a], y0[a], th0[a], rc, vx[a], vy[a], vk[a], vc[a], nv[a], cx[a],
-                          cy[a], ck[a], cc[a], cap, rho, need)
+def flights(x0, y0, th0, rc, step, steps, vx, vy, vk, vc, nv):
+    """Every agent's route ``v[a, :nv[a]]`` (its waypoints) as the vehicle path model values
+    it (docs/decisions.md D66): where the guidance matters (:func:`predicts_flight`) the
+    flight the vehicle's guidance makes of the waypoints over ``steps`` steps (``nv`` is
+    updated to the point counts); else the waypoints (a vehicle that turns within a step
+    flies the polyline, as the agile model)."""
     if steps <= 0 or not predicts_flight(rc, step):
-        return cx, cy, ck, cc
-    cap_f = steps + 2 * np.max(nv) + 8  # the steps, then every vertex at most twice
+        return vx, vy, vk, vc
+    m = nv.shape[0]
+    cap_f = steps + np.max(nv) + 8  # the steps, then every vertex once
     fx = np.empty((m, cap_f))
     fy = np.empty((m, cap_f))
     fk = np.empty((m, cap_f), dtype=np.int64)
     fc = np.empty((m, cap_f), dtype=np.int64)
     for a in range(m):
-        nv[a] = fly_l1(x0[a], y0[a], th0[a], rc, step, steps, cx[a], cy[a], ck[a], cc[a], nv[a],
+        nv[a] = fly_l1(x0[a], y0[a], th0[a], rc, step, steps, vx[a], vy[a], vk[a], vc[a], nv[a],
                        fx[a], fy[a], fk[a], fc[a], cap_f)
     return fx, fy, fk, fc
 
 
 @kernel
-def _recurve(px, py, th, rc, rho, need, step, steps, bx, by, bk, bc, nb, tx, ty, tk, tc,
-             cand_x, cand_y, ti, tj, h):
+def _reflight(px, py, th, rc, step, steps, bx, by, bk, bc, nb, tx, ty, tk, tc, cand_x, cand_y,
+              ti, tj, h):
     """Route ``b[:nb]`` in place as the vehicle path model flies it from pose (px, py, th)
-    for ``steps`` steps (as :func:`curves`) through its planned vertices, aimed at their
+    for ``steps`` steps (as :func:`flights`) through its planned vertices, aimed at their
     cells' centres again (a monitoring vertex's x_hat, a search vertex's candidate; the
-    points an earlier curve or flight added are dropped); ``t`` is scratch. Returns the new
-    count."""
+    points an earlier flight added are dropped); ``t`` is scratch. Returns the new count."""
     w = 0
     for s in range(nb):
         if bc[s] == CURVE:
@@ -867,13 +857,11 @@ def _recurve(px, py, th, rc, rho, need, step, steps, bx, by, bk, bc, nb, tx, ty,
         elif bc[s] >= 0:
             tx[w], ty[w] = cand_x[bc[s]], cand_y[bc[s]]
         w += 1
-    cap = bx.shape[0]
     if not predicts_flight(rc, step):
-        return fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, cap, rho, need)
-    w = fly_curve(px, py, th, rc, tx, ty, tk, tc, w, bx, by, bk, bc, cap, rho, need)
-    for s in range(w):
-        tx[s], ty[s], tk[s], tc[s] = bx[s], by[s], bk[s], bc[s]
-    return fly_l1(px, py, th, rc, step, steps, tx, ty, tk, tc, w, bx, by, bk, bc, cap)
+        for s in range(w):
+            bx[s], by[s], bk[s], bc[s] = tx[s], ty[s], tk[s], tc[s]
+        return w
+    return fly_l1(px, py, th, rc, step, steps, tx, ty, tk, tc, w, bx, by, bk, bc, bx.shape[0])
 
 
 @kernel

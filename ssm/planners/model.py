@@ -159,8 +159,7 @@ class PlanModel:
 
     def vertices(self, seq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The flown vertices of ``seq`` (complement included): points (k, 2), kinds and
-        candidate indices; with the vehicle path model the points of its curve, those the
-        turns add having candidate index ``curve_kernels.CURVE``."""
+        candidate indices -- the waypoints of the plan, for either path model."""
         return route(self, seq, self.x0, self.y0, self.th0, self.alive0, self.H * self.step)
 
     def monitoring_candidates(self) -> np.ndarray:
@@ -202,12 +201,10 @@ def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
           alive: np.ndarray, need: float, flown_steps: int = 0
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The route of ``seq`` flown from (x, y, th), at least ``need`` metres when the
-    complement rule can make it so: points (k, 2), kinds and candidate indices. With
-    ``flown_steps`` the vehicle path model's prediction of the vehicle's flight of it over
-    that many steps instead (what the kernels value; the route is what the vehicle is
-    handed)."""
-    from ssm.planners import curve_kernels
-
+    complement rule can make it so: its waypoints (k, 2), kinds and candidate indices (what
+    the vehicle is handed). With ``flown_steps`` and the vehicle path model, the prediction
+    of the vehicle's flight of them over that many steps instead (what the kernels value,
+    D66)."""
     seq = np.ascontiguousarray(seq, dtype=np.int64)
     cap = 2 * len(seq) + 2 * model.H + 8
     vx, vy = np.empty(cap), np.empty(cap)
@@ -216,9 +213,8 @@ def route(model: PlanModel, seq: np.ndarray, x: float, y: float, th: float,
                            x, y, need, vx, vy, vk, vc)
     if model.rc > 0.0:
         nv = np.array([m])
-        vx, vy, vk, vc = kernels.curves(
-            np.array([x]), np.array([y]), np.array([th]), model.rc,
-            curve_kernels.reach(model.k, model.h, model.rc), need, model.step, flown_steps,
+        vx, vy, vk, vc = kernels.flights(
+            np.array([x]), np.array([y]), np.array([th]), model.rc, model.step, flown_steps,
             vx[None, :], vy[None, :], vk[None, :], vc[None, :], nv)
         vx, vy, vk, vc, m = vx[0], vy[0], vk[0], vc[0], int(nv[0])
     return np.column_stack([vx[:m], vy[:m]]), vk[:m].copy(), vc[:m].copy()

@@ -60,8 +60,8 @@ def test_path_cells_match_the_kinematic_sampling():
     for _ in range(20):
         seq = rng.integers(model.n_cand, size=rng.integers(1, 9)).astype(np.int64)
         cells = joint_cells(seq[None, :], np.array([len(seq)]), model.cand_x, model.cand_y,
-                            model.xs, model.ys, model.ths, 0.0, 0.0, model.H, model.step,
-                            model.h, model.nx, model.ny, model.k)[:, 0]
+                            model.xs, model.ys, model.ths, 0.0, model.H, model.step, model.h,
+                            model.nx, model.ny, model.k)[:, 0]
         pts, _, _ = model.vertices(seq)
         path = WaypointPath(np.vstack([[model.x0, model.y0], pts]), 20.0)
         assert (cells == planned_cells(GRID, [path], 0.2, model.H)[:, 0]).all()

@@ -10,24 +10,13 @@ import pytest
 
 from ssm.grid import Grid
 from ssm.planners import KnownTarget, PlanningState
-from ssm.planners.curve_kernels import CURVE, curve_capacity, fly_curve
+from ssm.planners.curve_kernels import CURVE
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import FSOA, REACTIVE, ReactivePlanner, Schedule
 from ssm.scenario import load_scenario
 from ssm.validation import ConfigError
 
 CASE = "examples/chapter4_case_study.toml"
-
-
-def curve(x0, y0, th0, r, pts, rho=0.0):
-    n = len(pts)
-    vx, vy = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
-    vk, vc = np.full(n, -1, dtype=np.int64), np.arange(n, dtype=np.int64)
-    cap = curve_capacity(n, 0.0, r)
-    ox, oy = np.empty(cap), np.empty(cap)
-    ok, oc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-    m = fly_curve(x0, y0, th0, r, vx, vy, vk, vc, n, ox, oy, ok, oc, cap, rho)
-    return np.column_stack([ox[:m], oy[:m]]), oc[:m]
 
 
 def worst_excess_turn(start, th0, pts, r):
@@ -46,50 +35,12 @@ def worst_excess_turn(start, th0, pts, r):
     return worst
 
 
-@pytest.mark.parametrize("rho", [0.0, 6.0])
-@pytest.mark.parametrize("r", [5.0, 20.0, 40.0, 80.0])
-def test_curves_reach_every_vertex_in_order_and_never_turn_tighter_than_r(r, rho):
-    rng = np.random.default_rng(int(r))
-    for _ in range(20):
-        pts = rng.uniform(0.0, 100.0, (6, 2))
-        th0 = float(rng.uniform(-math.pi, math.pi))
-        route, cand = curve(50.0, 50.0, th0, r, pts, rho)
-        planned = cand != CURVE
-        assert list(cand[planned]) == list(range(6))
-        # each vertex is where the route first comes within rho of the planned point
-        miss = np.hypot(*(route[planned] - pts).T)
-        assert np.all(miss <= rho + 1e-5)
-        if rho > 0:
-            assert np.mean(miss > rho - 1e-5) > 0.5  # it stops at the edge, no closer
-        # chords of at most pi/16 of turn: the polygon's own corners
-        assert worst_excess_turn(np.array([50.0, 50.0]), th0, route, r) <= math.pi / 16 + 1e-9
+def test_below_one_step_of_radius_the_route_is_the_polyline():
+    """A vehicle that turns within a step flies the polyline: the model keeps the agile
+    route (no predicted flight) and its footprints' timing."""
+    from ssm.planners.curve_kernels import predicts_flight
 
-
-def test_a_vertex_inside_the_turning_circle_is_reached_the_shorter_way():
-    # 10 m to the left of a vehicle heading east with r = 40 m: inside the left circle.
-    # Straight-then-turn: a run s with s^2 + (40 - 10)^2 = 40^2 puts it on the circle, then
-    # nearly a full left turn; the right-turn CS path (circle centre (0, -40), 50 m away:
-    # a 360 - 36.87 deg turn and a 30 m tangent) is longer.
-    route, _ = curve(0.0, 0.0, 0.0, 40.0, np.array([[0.0, 10.0]]))
-    length = np.hypot(*np.diff(np.vstack([[0.0, 0.0], route]), axis=0).T).sum()
-    run = math.sqrt(40.0**2 - 30.0**2)
-    straight_then_turn = run + 40.0 * (2 * math.pi - math.atan2(run, 30.0))
-    far_cs = 40.0 * (2 * math.pi - math.acos(0.8)) + 30.0
-    assert straight_then_turn < far_cs
-    assert length == pytest.approx(straight_then_turn, rel=0.01)
-    assert worst_excess_turn(np.zeros(2), 0.0, route, 40.0) <= math.pi / 16 + 1e-9
-    # a vertex reached within 6 m is reached sooner
-    near, _ = curve(0.0, 0.0, 0.0, 40.0, np.array([[0.0, 10.0]]), 6.0)
-    assert np.hypot(*np.diff(np.vstack([[0.0, 0.0], near]), axis=0).T).sum() < length
-
-
-def test_as_r_goes_to_zero_the_route_is_the_polyline():
-    pts = np.array([[10.0, 0.0], [10.0, 10.0], [0.0, 0.0]])
-    route, cand = curve(0.0, 0.0, math.pi, 1e-7, pts)
-    assert np.allclose(route[cand != CURVE], pts, atol=1e-5)
-    corners = np.vstack([[0.0, 0.0], pts])  # the turns' points are at the corners
-    gap = np.hypot(*(route[:, None, :] - corners[None, :, :]).transpose(2, 0, 1)).min(axis=1)
-    assert gap.max() < 1e-5
+    assert not predicts_flight(3.9, 4.0) and predicts_flight(4.0, 4.0)
 
 
 def planning_state(heading=0.0):
@@ -116,16 +67,26 @@ def test_with_a_tiny_radius_the_values_are_the_agile_ones():
                                                               abs=1e-6)
 
 
-def test_a_turn_costs_value_and_the_plan_is_the_curve():
+def test_a_turn_costs_value_and_the_plan_is_its_waypoints_flown_within_r():
     """Heading away from the targets, the vehicle path model must turn first: its value is
-    lower than the agile one, and the plan's waypoints are its curve (no turn tighter)."""
+    lower than the agile one. The plan handed to the vehicle is the waypoints (D66); the
+    flight it is valued on never turns tighter than r."""
+    from ssm.planners.model import route
+
     state = planning_state(math.pi)
     r = 30.0
     planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05, np.random.default_rng(1), 8,
                               turn_radius=r)
     plan = planner.plan(state)
+    model = PlanModel.from_state(state, 0.05, turn_radius=r)
     pts = plan.paths[0].points
-    assert worst_excess_turn(pts[0], math.pi, pts[1:], r) <= math.pi / 16 + 1e-9
+    centres = np.column_stack([model.cand_x, model.cand_y])
+    assert all(np.hypot(*(centres - p).T).min() < 1e-9 for p in pts[1:])  # cell centres
+    flight, _, cand = route(model, np.array(planner._previous[2]), model.x0, model.y0,
+                            model.th0, model.alive0, model.H * model.step, model.H)
+    steps = flight[cand == CURVE]
+    # 4 m chords of arcs of radius >= r: each turns at most its own angle
+    assert worst_excess_turn(pts[0], math.pi, steps, r) <= model.step / r + 1e-9
     agile = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05, np.random.default_rng(1), 8)
     assert plan.value < agile.plan(state).value
 
@@ -153,19 +114,17 @@ def shared_cells(state, path, r_c, seconds=5.0):
 
 
 @pytest.mark.parametrize("r_c", [20.0, 40.0])
-def test_the_planning_model_predicts_the_cells_the_dubins_vehicle_senses(r_c):
-    """Over one replan period the L1-guided Dubins vehicle senses most of the cells the
-    vehicle path model predicts (measured 82 % and 89 % on average at r_c = 20 and 40 m:
-    the guidance lags the curve, D63), far more than of an agile plan's (51 %, 27 %)."""
-    curve, agile = [], []
+def test_the_agile_model_does_not_predict_what_the_dubins_vehicle_senses(r_c):
+    """What the vehicle path model fixes: the agile model times its plans as the kinematic
+    vehicle along the waypoints, and the L1-guided Dubins vehicle flying them senses only
+    part of the cells it predicts (the vehicle path model's prediction: next test)."""
+    agile = []
     for i in range(8):
         state = planning_state(2 * math.pi * i / 8)
-        for radius, out in ((r_c, curve), (0.0, agile)):
-            planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05,
-                                      np.random.default_rng(i), 8, turn_radius=radius)
-            out.append(shared_cells(state, planner.plan(state).paths[0], r_c))
-    assert np.mean(curve) >= 0.78 and min(curve) >= 0.7
-    assert np.mean(curve) >= np.mean(agile) + 0.25
+        planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05, np.random.default_rng(i),
+                                  8)
+        agile.append(shared_cells(state, planner.plan(state).paths[0], r_c))
+    assert np.mean(agile) <= 0.7
 
 
 def test_the_path_model_defaults_to_the_vehicle_s_and_bad_choices_are_one_line():
@@ -236,25 +195,27 @@ def test_the_predicted_flight_is_what_the_dubins_vehicle_flies(r_c):
     assert min(shared) >= 0.9 and np.mean(shared) >= 0.95
 
 
-def test_vehicle_plans_need_no_turn_tighter_than_r_c_and_agile_ones_do():
-    """flight.route_check.short_legs (the check ``ssm export`` makes, D61): a leg is too
-    short when it cannot hold the fillets of radius r_c at its corners. The vehicle path
-    model's waypoints have none (up to the chords' own half-cell slack); the agile plans of
-    the same states do."""
-    from flight.route_check import short_legs
+def test_export_checks_a_vehicle_plan_against_the_acceptance_radius_it_was_planned_with():
+    """ssm export's route check (D61): an agile plan's legs too short for the turns are
+    reported; a vehicle path model plan's are its plan (valued as flown, D66), and what is
+    checked is that the autopilot accepts waypoints at the turning radius as planned."""
+    from types import SimpleNamespace
 
-    r_c, slack = 20.0, 2.0
-    vehicle_short, agile_short = 0, 0
-    for i in range(6):
-        state = planning_state(2 * math.pi * i / 6)
-        for radius in (r_c, 0.0):
-            planner = ReactivePlanner(Schedule(150, 0.05, 0.0005), 0.05,
-                                      np.random.default_rng(i), 8, turn_radius=radius)
-            n = len(short_legs(planner.plan(state).paths[0].points, r_c, slack))
-            if radius:
-                vehicle_short += n
-            else:
-                agile_short += n
-    assert vehicle_short == 0
-    assert agile_short > 0
+    from mission.commands import route_problems
+    from ssm.build import fly_vehicle
 
+    route = np.array([[10.0, 10.0], [30.0, 10.0], [30.0, 30.0], [10.0, 30.0], [10.0, 50.0]])
+    for model, acceptance, expect in (("agile", 20.0, "legs are shorter"),
+                                      ("vehicle", 20.0, None),
+                                      ("vehicle", 40.0, "not about the turning radius")):
+        scenario = load_scenario(CASE, {"agents.vehicle": "dubins",
+                                        "agents.turn_radius": 20.0,
+                                        "planner.name": "reactive",
+                                        "planner.path_model": model})
+        args = SimpleNamespace(resolve_vehicle=fly_vehicle, vehicle=None, r_c=None,
+                               acceptance_radius=acceptance)
+        problems = route_problems(args, scenario, route, 20.0, None)
+        if expect is None:
+            assert not any("legs are shorter" in p or "not about" in p for p in problems)
+        else:
+            assert any(expect in p for p in problems), problems

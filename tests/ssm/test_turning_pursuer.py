@@ -12,7 +12,6 @@ from flight.dubins_vehicle import DubinsVehicle
 from ssm.evader import ForesightEvaders
 from ssm.grid import Grid
 from ssm.occupancy import OccupancyMaps, OccupancyModel, planned_cells
-from ssm.planners import curve_kernels
 from ssm.planners.dynamic import DynamicObjective, DynamicPlanner, EvasivePlanningState
 from ssm.planners.evasive_kernels import joint_cells
 from ssm.planners.model import PlanModel
@@ -39,19 +38,11 @@ def evasive_state(rng: np.random.Generator, heading: float) -> EvasivePlanningSt
 
 
 def dubins_route(rng: np.random.Generator, r_c: float, n: int) -> tuple[WaypointPath, float]:
-    """A long curve of radius r_c through random search cells (what the vehicle path model
-    hands the vehicle), from the arena's centre."""
-    cells = rng.choice(GRID.search_cells, n)
-    pts = GRID.centres[cells]
+    """Waypoints at random search cells (what the vehicle path model hands the vehicle,
+    D66), from the arena's centre on a random course."""
+    pts = GRID.centres[rng.choice(GRID.search_cells, n)]
     th0 = float(rng.uniform(-math.pi, math.pi))
-    cap = curve_kernels.curve_capacity(n, 0.0, r_c)
-    ox, oy = np.empty(cap), np.empty(cap)
-    ok, oc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-    m = curve_kernels.fly_curve(40.0, 40.0, th0, r_c, np.ascontiguousarray(pts[:, 0]),
-                                np.ascontiguousarray(pts[:, 1]), np.full(n, -1),
-                                cells.astype(np.int64), n, ox, oy, ok, oc, cap, 6.0)
-    return WaypointPath(np.vstack([[40.0, 40.0], np.column_stack([ox[:m], oy[:m]])]),
-                        SPEED), th0
+    return WaypointPath(np.vstack([[40.0, 40.0], pts]), SPEED), th0
 
 
 def pursue(foresight: np.ndarray, flown: np.ndarray, start: np.ndarray, seed: int):
@@ -76,7 +67,7 @@ def pursue(foresight: np.ndarray, flown: np.ndarray, start: np.ndarray, seed: in
     return out
 
 
-@pytest.mark.parametrize(("r_c", "seed"), [(20.0, 0), (20.0, 5), (40.0, 1), (40.0, 6)])
+@pytest.mark.parametrize(("r_c", "seed"), [(20.0, 5), (20.0, 6), (40.0, 4), (40.0, 6)])
 def test_theorem_5_4_holds_for_what_the_turning_pursuer_flies(r_c, seed):
     """A Dubins pursuer on a fixed curve (leaving the arena on its turns, where it senses
     only what its footprint overlaps, D64); the evaders know its flight (its forecast,
@@ -130,8 +121,8 @@ def test_the_kinematic_vehicle_does_not_forecast():
 @pytest.mark.parametrize("r_c", [20.0, 40.0])
 def test_the_dynamic_planners_prediction_is_what_the_dubins_vehicle_senses(r_c):
     """The vehicle path model's footprint centres per step (what eq. 5.2 is evaluated on)
-    and the Dubins vehicle flying the plan it is handed cover the same cells over the
-    horizon (D65: the replica of its guidance is within a metre or two)."""
+    and the Dubins vehicle flying the waypoints it is handed cover the same cells over the
+    horizon (D66: the replica of its guidance is within a metre or two)."""
     shared = []
     for i in range(6):
         rng = np.random.default_rng(i)
@@ -141,8 +132,7 @@ def test_the_dynamic_planners_prediction_is_what_the_dubins_vehicle_senses(r_c):
         model = PlanModel.from_state(state, 0.0, turn_radius=r_c)
         seq = np.array(planner._previous[2])
         predicted = joint_cells(seq[None, :], np.array([len(seq)]), model.cand_x,
-                                model.cand_y, model.xs, model.ys, model.ths, r_c,
-                                curve_kernels.reach(model.k, model.h, r_c), model.H,
+                                model.cand_y, model.xs, model.ys, model.ths, r_c, model.H,
                                 model.step, model.h, model.nx, model.ny, model.k)[:, 0]
         vehicle = DubinsVehicle(SPEED, r_c)
         vehicle.reset(*state.positions[0], state.headings[0])

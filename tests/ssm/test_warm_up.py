@@ -47,9 +47,11 @@ print(json.dumps({"fresh": fresh, "made": made, "plans": plans,
     ("chapter6_evasive_case_study", "noncooperative", "evasive_kernels.anneal_dynamic"),
     ("chapter6_random_case_study", "cooperative", "kernels.anneal_joint"),
     ("chapter4_case_study", "hybrid", "kernels.anneal"),
-    ("chapter4_case_study", "reactive dubins", "kernels.curves"),
-    ("chapter4_case_study", "hybrid dubins", "kernels.curves"),
-    ("chapter6_random_case_study", "cooperative dubins", "kernels.curves"),
+    ("chapter4_case_study", "reactive dubins", "kernels.flights"),
+    ("chapter4_case_study", "hybrid dubins", "kernels.flights"),
+    ("chapter6_random_case_study", "cooperative dubins", "kernels.flights"),
+    ("chapter5_case_study", "dynamic dubins", "evasive_kernels.anneal_dynamic"),
+    ("chapter6_evasive_case_study", "cooperative dubins", "evasive_kernels.anneal_dynamic"),
 ])
 def test_no_plan_compiles_a_kernel(scenario, planner, kernel):
     """" dubins": the Dubins vehicle with r_c = 20 m, planned with the vehicle path model."""
