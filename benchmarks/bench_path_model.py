@@ -1,9 +1,10 @@
-"""Planning time of the vehicle path model against the agile one (issue 43, D63).
+"""Planning time of the vehicle path model against the agile one (issue 43, D63, D66).
 
 Belief states come from missions of the Dubins vehicle (r_c = 20 and 40 m) on the chapter 4
 case study (one UAV; the reactive, FSOA and hybrid planners at the fig4_18.toml effort) and
 the chapter 6 random
-case study (m = 5 cooperative UAVs), flown 20-60 s with the vehicle path model so that the
+case study (m = 5 cooperative UAVs) and the chapter 5 case study (the dynamic planner, its
+default effort), flown 20-60 s with the vehicle path model so that the
 states hold the headings a turning vehicle really has. From every state both path models
 plan, interleaved (agile, vehicle, agile, ...) so that both see the same machine load; the
 table gives the median CPU time of the planning thread per plan and the ratio of the
@@ -40,6 +41,7 @@ CASES = {
     "cooperative m=5": (ROOT / "examples" / "chapter6_random_case_study.toml",
                         {"planner.name": "cooperative", "agents.count": 5,
                          "targets.count": 7}),
+    "dynamic": (ROOT / "examples" / "chapter5_case_study.toml", {"planner.name": "dynamic"}),
 }
 TARGET_RATIO = 2.0
 

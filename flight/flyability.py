@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from flight.flyability_metrics import Tolerances, agent_metrics, default_reach
-from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_windows
+from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_predicted, fly_windows
 from flight.verdict import Thresholds, Verdict, judge_agent
 from ssm.grid import Grid
 from ssm.validation import ConfigError
@@ -275,15 +275,17 @@ def assess(
     for a in range(inp.n_agents):
         wins = [w for w in inp.windows if w.agent == a]
         h0 = inp.initial_headings[a] if a < len(inp.initial_headings) else None
-        planned = fly_planned(wins, inp.speed, dt, inp.path_radius_m, h0)
+        planned = fly_planned(wins, inp.speed, dt)
         fault = None
         try:
             flown = fly_windows(wins, vehicle.make(a), inp.speed, dt, h0, progress)
         except VehicleFault as exc:
             fault = f"{exc.kind}: {exc}"
             flown = Samples(planned.t[:1], planned.xy[:1], np.zeros(1), np.ones(1))
+        if inp.path_radius_m > 0.0:  # the plan is the flight the planner predicted (D66)
+            planned = fly_predicted(wins, flown, inp.speed, dt, inp.path_radius_m)
         m = agent_metrics(wins, planned, flown, inp.grid, inp.speed, tol, every,
-                          run=inp.kind == "run")  # fmt: skip
+                          run=inp.kind == "run", planned_flight=inp.path_radius_m > 0.0)
         verdict, reasons = judge_agent(m, inp.grid.h, vehicle.bank_limit_deg, th)
         if fault is not None:
             verdict, reasons = Verdict.NOT_FLYABLE, [f"vehicle fault {fault}", *reasons]

@@ -186,10 +186,14 @@ def agent_metrics(
     tol: Tolerances,
     sense_every: int = 1,
     run: bool = True,
+    planned_flight: bool = False,
 ) -> dict:
     """The metrics of one agent (module docstring). ``sense_every``: coverage uses every
     n-th sample (the closed loop's dT when the samples are finer); ``run``: the windows are
-    replans of a run (a plan's waypoints due after its replacement are not counted)."""
+    replans of a run (a plan's waypoints due after its replacement are not counted);
+    ``planned_flight``: the planned track is the flight the planner predicted (the vehicle
+    path model, D66), and the cross-track error is the distance from it at each sample
+    rather than from the waypoints' legs (which that plan never meant to fly along)."""
     lags, unreached, reached, xts = [], 0, 0, []
     following = np.zeros(len(flown.t), bool)  # samples flown along a plan (not orbiting)
     for w in windows:
@@ -207,6 +211,8 @@ def agent_metrics(
                         (pr.flown_arrival[ok] - pr.planned_arrival[ok]).tolist(), strict=True))
         xts.append(pr.cross_track[on_plan])
     xt = np.concatenate(xts) if xts else np.zeros(0)
+    if planned_flight and len(planned.t) == len(flown.t):
+        xt = np.hypot(*(flown.xy - planned.xy).T)  # its loiters were predicted too
     lag = np.array([v for _, v in lags])
     lag_t = np.array([t for t, _ in lags])
     trend = None

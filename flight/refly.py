@@ -79,6 +79,7 @@ class Samples:
     bank: np.ndarray | None = None
     load_factor: np.ndarray | None = None
     orbiting: np.ndarray | None = None
+    heading: np.ndarray | None = None  # course (rad, CCW from east) of a flown track
 
 
 def _bank_and_load(v: Vehicle, previous: float, state_heading: float, dt: float) -> tuple[float, float]:
@@ -118,6 +119,7 @@ def fly_windows(
     flown = not isinstance(vehicle, KinematicVehicle)
     ts, xy, bank, load, orbit = [t], [(st.x, st.y)], [0.0], [1.0], [False]
     heading = st.heading
+    courses = [heading]
     for w in windows:
         vehicle.follow(WaypointPath(w.points, speed))
         n = max(0, round((w.t1 - t) / sample_dt))
@@ -133,30 +135,38 @@ def fly_windows(
                 cmd = getattr(vehicle, "last_command", None)
                 orbit.append(cmd is not None and cmd.mode in ("loiter", "capture"))
             heading = st.heading
+            courses.append(heading)
         if progress is not None:
             progress(t)
     return Samples(
         np.array(ts), np.array(xy, dtype=float),
         np.array(bank) if flown else None, np.array(load) if flown else None,
-        np.array(orbit) if flown else None,
+        np.array(orbit) if flown else None, np.array(courses),
     )  # fmt: skip
 
 
-def fly_planned(windows: list[Window], speed: float, sample_dt: float,
-                path_radius: float = 0.0, initial_heading: float | None = None) -> Samples:
-    """What the planner assumed would happen: the windows flown by the thesis's kinematic
-    vehicle (the agile path model), or with the vehicle path model's ``path_radius`` > 0 by
-    the Dubins vehicle of that radius from ``initial_heading`` -- the vehicle whose guidance
-    the planner predicted (docs/decisions.md D66)."""
-    if path_radius > 0.0:
-        from flight.dubins_vehicle import DubinsVehicle
-
-        return _planned(fly_windows(windows, DubinsVehicle(speed, path_radius), speed,
-                                    sample_dt, initial_heading))
+def fly_planned(windows: list[Window], speed: float, sample_dt: float) -> Samples:
+    """What the agile planner assumed would happen: the windows flown by the thesis's
+    kinematic vehicle."""
     return fly_windows(windows, KinematicVehicle(speed), speed, sample_dt)
 
 
-def _planned(samples: Samples) -> Samples:
-    """A planned track carries no bank, load or orbit samples (those are the flown
-    vehicle's)."""
-    return Samples(samples.t, samples.xy)
+def fly_predicted(windows: list[Window], flown: Samples, speed: float, sample_dt: float,
+                  path_radius: float) -> Samples:
+    """What the vehicle path model assumed would happen (docs/decisions.md D66): each
+    window's waypoints flown by the Dubins vehicle of ``path_radius`` -- the vehicle whose
+    guidance the planner predicted -- from where the plan was made: the plan's start on the
+    course ``flown`` had then. Sampled as ``flown`` is (each window from its own t0)."""
+    from flight.dubins_vehicle import DubinsVehicle
+
+    xy = flown.xy.copy()
+    for w in windows:
+        sel = np.flatnonzero((flown.t >= w.t0 - 1e-9) & (flown.t <= w.t1 + 1e-9))
+        if len(sel) == 0:
+            continue
+        course = float(flown.heading[sel[0]]) if flown.heading is not None else None
+        part = fly_windows([Window(w.agent, flown.t[sel[0]], flown.t[sel[-1]], w.points)],
+                           DubinsVehicle(speed, path_radius), speed, sample_dt, course)
+        n = min(len(sel), len(part.xy))
+        xy[sel[:n]] = part.xy[:n]
+    return Samples(flown.t.copy(), xy)

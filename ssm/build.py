@@ -272,8 +272,8 @@ def planning_turn_radius(scenario: Scenario) -> float:
 def flyability_warnings(scenario: Scenario) -> list[str]:
     """One line for each way the scenario's aircraft will not fly what the planners plan
     (the agile path model plans for a vehicle that turns on the spot, thesis section 3.2.1;
-    the vehicle path model plans curves it can fly, but no plan fits a turning circle into
-    an arena smaller than it)."""
+    the vehicle path model plans for the flight it will make, but no plan fits a turning
+    circle into an arena smaller than it)."""
     import math
 
     from flight.guidance import STANDARD_GRAVITY

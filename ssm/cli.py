@@ -195,7 +195,7 @@ def cmd_check(args) -> int:
     print(f"  planner {s.planner.name}: horizon {s.planner.horizon:g} s, replan every "
           f"{s.planner.replan_period:g} s; dt {s.time.dt:g} s for {s.time.duration:g} s")
     print("  routes: " + (
-        f"curves of radius {radius:.1f} m, valued on the vehicle's predicted flight "
+        f"waypoints valued on the vehicle's predicted flight at radius {radius:.1f} m "
         "(planner.path_model 'vehicle')" if radius > 0 else
         f"agile, turning on the spot (planner.path_model '{s.planner.path_model}')"),
         flush=True)

@@ -219,8 +219,9 @@ _PLANNER_COMMON = {
     "horizon": Field(_POSITIVE, 10.0),
     "replan_period": Field(_POSITIVE, 5.0),
     "path_model": Field(choice("agile", "vehicle"), None, "the planners' routes: 'agile' "
-                        "(turns on the spot, the thesis's) or 'vehicle' (curves the vehicle "
-                        "can fly); default 'vehicle' when the vehicle has a turning limit"),
+                        "(turns on the spot, the thesis's) or 'vehicle' (valued on the flight "
+                        "the vehicle makes); default 'vehicle' when the vehicle has a "
+                        "turning limit"),
     "path_radius": Field(number(0.0, 100_000.0, lo_open=True), None, "the turning radius the "
                          "vehicle path model plans at, m (default the vehicle's own)"),
 }
@@ -311,22 +312,22 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "") -> Scenario:
 
 
 def _path_model(common: dict[str, Any], agents: AgentConfig, raw: dict[str, Any]) -> str:
-    """planner.path_model, its default resolved: 'vehicle' when the planner can plan curves
-    and the vehicle has a turning limit (Dubins or JSBSim), else 'agile'.
+    """planner.path_model, its default resolved: 'vehicle' when the planner has the vehicle
+    path model and the vehicle has a turning limit (Dubins or JSBSim), else 'agile'.
     'vehicle' for a vehicle without a turning limit (kinematic, or an autopilot over MAVLink)
     plans at planner.path_radius, or as the agile model when none is given (radius 0)."""
-    from ssm.planners import CURVE_PLANNERS
+    from ssm.planners import VEHICLE_PATH_PLANNERS
 
     name, given = common["name"], common["path_model"]
     turning = agents.vehicle_kind in ("dubins", "jsbsim")
-    curves = name in CURVE_PLANNERS
+    planned = name in VEHICLE_PATH_PLANNERS
     if given is None:
-        return "vehicle" if turning and curves else "agile"
+        return "vehicle" if turning and planned else "agile"
     if given == "vehicle":
-        if not curves:
+        if not planned:
             raise ConfigError(
                 f"planner.path_model = 'vehicle' is not available for planner.name = '{name}'; "
-                f"allowed: 'agile', or a planner among {', '.join(CURVE_PLANNERS)}")
+                f"allowed: 'agile', or a planner among {', '.join(VEHICLE_PATH_PLANNERS)}")
     elif "path_radius" in raw:
         raise ConfigError(
             f"planner.path_radius = {describe(common['path_radius'])} with planner.path_model = "

@@ -8,7 +8,7 @@ each plan's active leg with ``ssm fly``'s metrics (reach 50 m). One line per run
 
     SSM_ARDUPLANE_SITL=.../build/sitl/bin/arduplane \\
         python examples/studies/arduplane_tracking.py --mode mission --runs 5 [--turn-radius 25]
-            [--path-radius 45]   # plan curves of 45 m (the vehicle path model)
+            [--path-radius 40]   # the vehicle path model at 40 m (D66)
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from sitl_kit import ArduPlaneSITL  # noqa: E402 (the SITL tests' starter)
 
 from flight.flyability import load_input  # noqa: E402
 from flight.flyability_metrics import Tolerances, agent_metrics  # noqa: E402
-from flight.refly import Samples, fly_planned  # noqa: E402
+from flight.refly import Samples, fly_planned, fly_predicted  # noqa: E402
 from ssm.build import make_vehicles  # noqa: E402
 from ssm.scenario import load_scenario  # noqa: E402
 from ssm.simulation import run_mission  # noqa: E402
@@ -46,7 +46,7 @@ def one_run(folder: Path, mode: str, lookahead: float, turn_radius: float,
                      + f'\n[mission]\nheight = 80.0\nmode = "{mode}"\nacceptance_radius = 30.0\n'
                      f"lookahead = {lookahead}\nturn_radius = {turn_radius}\n")  # fmt: skip
         over = {"time.duration": 160.0, "output.figures": False, "planner.name": "reactive"}
-        if path_radius > 0:  # plan the autopilot's curves (docs/decisions.md D63)
+        if path_radius > 0:  # plan for the autopilot's flight (docs/decisions.md D66)
             over |= {"planner.path_model": "vehicle", "planner.path_radius": path_radius}
         s = load_scenario(p, over)
         run = folder / "run"
@@ -58,13 +58,23 @@ def one_run(folder: Path, mode: str, lookahead: float, turn_radius: float,
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
     xy = np.array([[float(r["agent0_x"]), float(r["agent0_y"])] for r in rows])
+    heading = np.array([float(r["agent0_heading"]) for r in rows])
     m = agent_metrics(inp.windows, fly_planned(inp.windows, inp.speed, inp.dt), Samples(t, xy),
                       inp.grid, inp.speed, Tolerances(50.0))  # fmt: skip
     xt = m["cross_track_m"]
-    return (f"{mode} {summary['status']}: distance to the active leg median {xt['median']:.1f} m, "
+    line = (f"{mode} {summary['status']}: distance to the active leg median {xt['median']:.1f} m, "
             f"p90 {xt['p90']:.1f} m; timed coverage {100 * m['coverage']['timed_fraction']:.1f} %;"
             f" outside {100 * m['outside_arena']['fraction']:.1f} %; reward "
             f"{summary['average_reward']:.3f}")
+    if path_radius > 0:  # against the flight the planner predicted (D66)
+        flown = Samples(t, xy, heading=heading)
+        planned = fly_predicted(inp.windows, flown, inp.speed, inp.dt, path_radius)
+        p = agent_metrics(inp.windows, planned, flown, inp.grid, inp.speed, Tolerances(50.0),
+                          planned_flight=True)
+        line += (f"; against the predicted flight: distance median "
+                 f"{p['cross_track_m']['median']:.1f} m, timed coverage "
+                 f"{100 * p['coverage']['timed_fraction']:.1f} %")
+    return line
 
 
 def main() -> None:
@@ -74,7 +84,7 @@ def main() -> None:
     ap.add_argument("--lookahead", type=float, default=240.0)
     ap.add_argument("--turn-radius", type=float, default=0.0)
     ap.add_argument("--path-radius", type=float, default=0.0,
-                    help="plan curves of this radius (m) with the vehicle path model")
+                    help="plan with the vehicle path model at this radius (m)")
     args = ap.parse_args()
     for k in range(args.runs):
         with tempfile.TemporaryDirectory() as tmp:

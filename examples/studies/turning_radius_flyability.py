@@ -9,8 +9,9 @@ DEGRADED and NOT FLYABLE.
 
     python examples/studies/turning_radius_flyability.py --cases 10 [--path-model vehicle]
 
-With ``--path-model vehicle`` the planners plan the vehicle's curves (docs/decisions.md
-D63); at r_c = 0 (the kinematic vehicle) that is the agile model.
+With ``--path-model vehicle`` the planners value their waypoints on the vehicle's
+predicted flight (docs/decisions.md D66), and ``ssm fly`` takes that flight as the planned
+track; at r_c = 0 (the kinematic vehicle) that is the agile model.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def main() -> None:
     ap.add_argument("--cases", type=int, default=10)
     ap.add_argument("--planner", default="reactive")
     ap.add_argument("--path-model", choices=("agile", "vehicle"), default="agile",
-                    help="the planners' routes (docs/decisions.md D63); the thesis's: agile")
+                    help="the planners' path model (docs/decisions.md D66); the thesis's: agile")
     args = ap.parse_args()
     print("| r_c (m) | reward | timed coverage | missed monitoring | xtrack RMS (m) | "
           "outside arena | peak bank (deg) | FLYABLE / DEGRADED / NOT |")

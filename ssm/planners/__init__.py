@@ -362,9 +362,9 @@ def check_planner_targets(name: str, kind: str) -> None:
         )
 
 
-# The planners that can plan with the vehicle path model (D63, D65): all but the fixed
-# patterns (the lawnmower and the guaranteed-search pattern are geometry of their own).
-CURVE_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
+# The planners that have the vehicle path model (D63, D65, D66): all but the baselines
+# (greedy, and the lawnmower and guaranteed-search patterns, geometry of their own).
+VEHICLE_PATH_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
 COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
 TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 

@@ -185,7 +185,7 @@ def build_path(idx, n, cand_x, cand_y, cand_kind, alive, x0, y0, need, out_x, ou
 @kernel
 def nearest_tour(cand_x, cand_y, allowed, x0, y0, need, cap, th0=0.0, r=0.0, rho=0.0):
     """Nearest allowed candidate next, each once, until the path is ``need`` metres long;
-    with a turning radius ``r`` > 0 nearest along the vehicle path model's curve from the
+    with a turning radius ``r`` > 0 nearest by the turning vehicle's shortest way from the
     pose (x0, y0, th0) (a cell behind the vehicle is a U-turn away, not a few metres)."""
     out = np.empty(cap, dtype=np.int64)
     left = allowed.copy()
@@ -788,8 +788,8 @@ def evaluate_joint(mode, seqs, n, cand_x, cand_y, cand_kind, x0, y0, u0, H, step
                    uniforms, th0, rc):
     """Objective of a joint plan (agent a's candidate sequence ``seqs[a, :n[a]]``): mode 0
     the FSOA value (Algorithm 2), mode 1 the heuristic reactive value (eq. 4.16); per step
-    (divided by H - u0). ``rc`` > 0: each agent flies its route as the curve of turning
-    radius ``rc`` from its course ``th0[a]`` (the vehicle path model)."""
+    (divided by H - u0). ``rc`` > 0: each agent's route is valued on its predicted flight at
+    turning radius ``rc`` from its course ``th0[a]`` (the vehicle path model, :func:`flights`)."""
     if mode == 1 and (u0 != 0 or n_found != 0):
         raise ValueError("the reactive value is defined from the planning state at t_i only")
     m = n.shape[0]

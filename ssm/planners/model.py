@@ -55,7 +55,8 @@ class PlanModel:
                    ) -> PlanModel:
         """The model for ``agent`` alone, or for the joint plan of ``agents``: then the
         current footprints of all of them count as sensed. ``turn_radius`` > 0: the vehicle
-        path model, routes flown as curves of that radius from the agents' courses (D63)."""
+        path model, routes valued on the flight at that radius from the agents' courses
+        (D63, D66)."""
         grid = state.grid
         group = (agent,) if agents is None else tuple(agents)
         H = state.horizon_steps
@@ -183,8 +184,8 @@ class PlanModel:
     def nearest_tour(self, allowed: np.ndarray | None = None, along_curve: bool = False
                      ) -> np.ndarray:
         """A cheap first base trajectory: nearest unvisited candidate next (among
-        ``allowed``, default all; with ``along_curve``, nearest along the vehicle path
-        model's curve), until the path is as long as the horizon."""
+        ``allowed``, default all; with ``along_curve``, nearest by the turning vehicle's
+        shortest way), until the path is as long as the horizon."""
         mask = np.zeros(self.n_cand, dtype=bool)
         mask[np.arange(self.n_cand) if allowed is None else allowed] = True
         if along_curve and self.rc > 0.0:

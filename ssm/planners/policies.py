@@ -176,7 +176,7 @@ class BranchState:
     alive: np.ndarray
     found: np.ndarray
     n_found: int
-    th: float = 0.0  # the course (the vehicle path model flies its curves from it)
+    th: float = 0.0  # the course (the vehicle path model's flights start on it)
 
     def copy(self) -> BranchState:
         return BranchState(self.x, self.y, self.u, self.covered.copy(), self.anchor.copy(),

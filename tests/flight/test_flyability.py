@@ -221,3 +221,26 @@ def test_bad_vehicles_and_limits_are_refused_with_one_line(tmp_path):
             fly_vehicle(None, 20.0, **kw)
     with pytest.raises(ConfigError, match="--threshold"):
         run_fly(fly_args(str(plan), "--threshold", "coverage=2"))
+
+
+def test_a_vehicle_path_model_run_is_judged_against_the_flight_it_planned(tmp_path):
+    """D66: the plans of the vehicle path model are the flight the planner predicted (the
+    Dubins vehicle of the planning radius flying the waypoints, from each plan's start pose).
+    Re-flown on that vehicle they are flown as planned; judged as if they were agile plans
+    (the kinematic vehicle along the waypoints) they are not."""
+    from dataclasses import replace
+
+    s = load_scenario(CASE, {"seed": 3, "time.duration": 40.0, "output.figures": False,
+                             "planner.name": "reactive", "agents.vehicle": "dubins",
+                             "agents.turn_radius": 20.0})
+    assert s.planner.path_model == "vehicle"
+    run_mission(s, vehicles=make_vehicles(s), out_dir=tmp_path / "run")
+    inp = load_input(tmp_path / "run")
+    assert inp.path_radius_m == 20.0
+    fv = fly_vehicle(inp.scenario, inp.speed)
+    own = assess(inp, fv)["agents"][0]
+    assert own["coverage"]["timed_fraction"] >= 0.99
+    assert own["cross_track_m"]["rms"] < 1.0
+    as_agile = assess(replace(inp, path_radius_m=0.0), fv)["agents"][0]
+    assert as_agile["coverage"]["timed_fraction"] < 0.9
+    assert as_agile["cross_track_m"]["rms"] > 5.0

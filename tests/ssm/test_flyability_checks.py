@@ -43,9 +43,9 @@ def test_check_says_which_routes_the_planner_plans(tmp_path, capsys):
     p.write_text(p.read_text().replace('name = "greedy"', 'name = "reactive"'))
     assert main(["check", str(p)]) == 0
     out = capsys.readouterr()
-    assert ("routes: curves of radius 30.0 m, valued on the vehicle's predicted flight "
+    assert ("routes: waypoints valued on the vehicle's predicted flight at radius 30.0 m "
             "(planner.path_model 'vehicle')") in out.out
-    assert "plans of short legs" not in out.err  # the curves are the vehicle's own
+    assert "plans of short legs" not in out.err  # the plan is valued as the vehicle flies it
     assert main(["check", str(ROOT / "examples" / "chapter4_case_study.toml")]) == 0
     assert "routes: agile, turning on the spot" in capsys.readouterr().out
 

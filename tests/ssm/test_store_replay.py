@@ -1,5 +1,5 @@
 """The thesis's reproductions are unchanged by the vehicle path model and the physical
-footprint rule (D63, D64): cases of the committed stores, made on the kinematic vehicle,
+footprint rule (D63-D66): cases of the committed stores, made on the kinematic vehicle,
 replayed now give the stored metrics bit for bit; so do the vehicle path model's studies."""
 
 from __future__ import annotations
@@ -22,6 +22,9 @@ from ssm.sweep import run_case, tasks_for
      {"r_c": 20, "path": "vehicle"}),
     ("turning_radius_aircraft", ("reactive",), 1, "average_reward",
      {"aircraft": "aerosonde", "path": "vehicle"}),
+    # chapter 5 with a turning pursuer: the evaders' forecast and the physical centres (D65)
+    ("turning_radius_ch5", ("dynamic",), 1, "average_uncertainty",
+     {"r_c": 20, "path": "vehicle"}),
 ])
 def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric, cell):
     exp = load_experiment(f"examples/experiments/{store}.toml")
