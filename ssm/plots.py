@@ -5,6 +5,7 @@ Cells reported infeasible are marked, never drawn as a value."""
 from __future__ import annotations
 
 import itertools
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -78,8 +79,12 @@ def draw_figure(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     for ax in axes[:, 0]:
         ax.set_ylabel(spec["metric"])
     axes.flat[0].legend(fontsize=8)
-    fig.suptitle(spec["title"] or f"{exp['title']}: {spec['metric']} (95 % CI)", fontsize=10)
-    fig.tight_layout()
+    # a title wider than the figure is wrapped, not cut off at the PNG's edge
+    title = textwrap.fill(spec["title"] or f"{exp['title']}: {spec['metric']} (95 % CI)",
+                          max(30, int(fig.get_figwidth() * 11)))
+    fig.suptitle(title, fontsize=10)
+    lines = title.count("\n") + 1
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.12 * (lines - 1) / fig.get_figheight()))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
