@@ -8,6 +8,10 @@ live in one process (one executive each) without interleaving console output.
 
 from __future__ import annotations
 
+import atexit
+import shutil
+import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 import jsbsim
@@ -52,13 +56,32 @@ def load_fdm(name: str, dt: float = 1.0 / 120.0) -> tuple[jsbsim.FGFDMExec, Airc
     printed, so that a sweep's console shows only its own progress.
     """
     spec = get_spec(name)
-    root = model_root(spec)
+    fdm = open_model(model_root(spec), name)
+    fdm.set_dt(dt)
+    return fdm, spec
+
+
+def open_model(root: Path, name: str) -> jsbsim.FGFDMExec:
+    """A fresh, quiet ``FGFDMExec`` with model ``name`` of the JSBSim root ``root`` loaded.
+
+    A model's own ``<output>`` directives (c172x logs to JSBout172B.csv) are switched off:
+    they would print "unable to open" lines, or write CSV files into the model's root --
+    the installed jsbsim package -- wherever it is writable. What JSBSim opens while it
+    loads goes to a scratch folder removed at exit."""
     with captured_log() as log:
         fdm = jsbsim.FGFDMExec(str(root))
         fdm.set_debug_level(0)
+        fdm.set_output_path(str(_output_sink()))
         ok = fdm.load_model(name)
     if not ok:
         tail = "; ".join(log.lines(jsbsim.LogLevel.WARN)[-3:]) or "no message"
         raise ValueError(f"JSBSim could not load aircraft model {name!r} from {root}: {tail}")
-    fdm.set_dt(dt)
-    return fdm, spec
+    fdm.disable_output()
+    return fdm
+
+
+@lru_cache(maxsize=1)
+def _output_sink() -> Path:
+    sink = Path(tempfile.mkdtemp(prefix="ssm-jsbsim-output-"))
+    atexit.register(shutil.rmtree, sink, True)
+    return sink
