@@ -46,7 +46,7 @@ def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
 def run_aircraft(args) -> int:
     """Run ``ssm aircraft design``: print the report; 0 if every loop meets its margins,
     1 if one does not; ConfigError on a bad model name or an untrimmable condition."""
-    from aircraft.autopilot import GM_DB_MIN, PM_DEG_MIN, design_autopilot
+    from aircraft.autopilot import GM_DB_MIN, PM_DEG_MIN, closed_loop_poles, design_autopilot
     from aircraft.linearize import linearize
     from aircraft.models import get_spec
     from aircraft.trim import TrimError, trim_model
@@ -91,12 +91,50 @@ def run_aircraft(args) -> int:
     if args.json is not None:
         doc = {
             "model": args.model, "trim": {k: v for k, v in asdict(trim).items()},
+            "linear_model": linear_model_doc(lm),
             "modes": {k: {"re": m.eigenvalue.real, "im": m.eigenvalue.imag, "wn": m.wn, "zeta": m.zeta}
                       for k, m in rep.modes.items()},
+            "closed_loop_poles": [{"re": float(p.real), "im": float(p.imag)}
+                                  for p in sorted(closed_loop_poles(lm, g),
+                                                  key=lambda p: (p.real, p.imag))],
             "margins": {k: asdict(m) for k, m in rep.margins.items()},
             "steps": {k: asdict(s) for k, s in rep.steps.items()},
             "gains": asdict(g),
+            "flyability": flyability_doc(args.model, spec, trim, fdm),
         }
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(doc, indent=2, default=float))
     return 0 if rep.ok() else 1
+
+
+def linear_model_doc(lm) -> dict:
+    """The linear model about the trim as a state-space system one can check: x' = A x + B u,
+    y = C x + D u with the full state as the output (C = I, D = 0), in the units of
+    :mod:`aircraft.linearize` (m, m/s, rad, rad/s; inputs normalised commands)."""
+    import numpy as np
+
+    from aircraft.linearize import INPUTS, STATES
+
+    n, m = len(STATES), len(INPUTS)
+    return {"states": list(STATES), "inputs": list(INPUTS), "A": lm.A.tolist(),
+            "B": lm.B.tolist(), "C": np.eye(n).tolist(), "D": np.zeros((n, m)).tolist()}
+
+
+def flyability_doc(model: str, spec, trim, fdm) -> dict:
+    """What a flyability check needs of the aircraft at the design point: its stall speed
+    there (true airspeed at the trim's air density, level flight and at the bank limit's
+    load factor), and its minimum turning radius at the bank limit, by the level-turn formula
+    and measured in a steady turn flown by the autopilot (aircraft.turning)."""
+    from aircraft.models import FT
+    from aircraft.turning import measured_turn_radius
+
+    density = fdm["atmosphere/rho-slugs_ft3"] * 14.5939029 / FT**3  # kg/m^3
+    n_turn = 1.0 / math.cos(spec.bank_limit)
+    return {
+        "bank_limit_deg": math.degrees(spec.bank_limit),
+        "air_density_kg_m3": density,
+        "stall_speed_mps": spec.stall_speed_at(density),
+        "stall_speed_in_turn_mps": spec.stall_speed_at(density, n_turn),
+        "turn_radius_formula_m": spec.turn_radius(trim.airspeed),
+        "turn_radius_measured_m": measured_turn_radius(model, trim.airspeed, trim.altitude),
+    }

@@ -38,3 +38,43 @@ def test_design_bad_inputs_are_config_errors() -> None:
         run_aircraft(_parse("aircraft", "design", "aerosonde", "--speed", "9"))
     with pytest.raises(SystemExit):
         _parse("aircraft", "design", "aerosonde", "--speed", "-3")
+
+
+def test_design_json_holds_a_checkable_linear_model_poles_and_flyability(tmp_path: Path) -> None:
+    """The report one can check (issue "Any fixed-wing JSBSim aircraft", item 5): the state
+    space (A, B, C, D), the closed-loop poles, the stall speed and the turning radius."""
+    import math
+
+    import numpy as np
+
+    from aircraft.models import get_spec
+
+    out = tmp_path / "aerosonde.json"
+    assert run_aircraft(_parse("aircraft", "design", "aerosonde", "--json", str(out))) == 0
+    doc = json.loads(out.read_text())
+    lm = doc["linear_model"]
+    A, B, C, D = (np.array(lm[k]) for k in "ABCD")
+    n, m = len(lm["states"]), len(lm["inputs"])
+    assert A.shape == (n, n) and B.shape == (n, m) and (n, m) == (10, 4)
+    assert np.array_equal(C, np.eye(n)) and not D.any()
+    # the open-loop modes the report names are eigenvalues of the A it reports: of its
+    # longitudinal (u, w, q, theta) and lateral (v, p, r, phi) blocks
+    idx = {s: i for i, s in enumerate(lm["states"])}
+    eig = np.concatenate([np.linalg.eigvals(A[np.ix_(b, b)]) for b in (
+        [idx[s] for s in ("u", "w", "q", "theta")], [idx[s] for s in ("v", "p", "r", "phi")])])
+    for mode in doc["modes"].values():
+        lam = complex(mode["re"], mode["im"])
+        assert np.abs(eig - lam).min() <= 1e-9 + 1e-9 * abs(lam), mode
+    poles = np.array([complex(p["re"], p["im"]) for p in doc["closed_loop_poles"]])
+    assert poles.real.max() <= 1e-6  # the closed loop has no unstable pole
+    fly = doc["flyability"]
+    spec = get_spec("aerosonde")
+    rho = fly["air_density_kg_m3"]
+    assert 1.19 < rho < 1.225  # ISA at 100 m: 1.213
+    v_s = math.sqrt(2 * spec.mass * 9.80665 / (rho * spec.wing_area * spec.cl_max))
+    assert fly["stall_speed_mps"] == pytest.approx(v_s, rel=1e-6)
+    assert fly["stall_speed_in_turn_mps"] == pytest.approx(v_s * math.sqrt(math.sqrt(2)), rel=1e-6)
+    v = doc["trim"]["airspeed"]
+    assert fly["stall_speed_in_turn_mps"] < v
+    assert fly["turn_radius_formula_m"] == pytest.approx(v**2 / 9.80665, rel=1e-6)  # tan 45 deg
+    assert 0.95 <= fly["turn_radius_measured_m"] / fly["turn_radius_formula_m"] <= 1.15
