@@ -15,6 +15,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import jsbsim
+import numpy as np
 
 from aircraft.jsbsim_log import captured_log
 from aircraft.spec import AircraftSpec, all_specs
@@ -77,7 +78,48 @@ def open_model(root: Path, name: str) -> jsbsim.FGFDMExec:
         tail = "; ".join(log.lines(jsbsim.LogLevel.WARN)[-3:]) or "no message"
         raise ValueError(f"JSBSim could not load aircraft model {name!r} from {root}: {tail}")
     fdm.disable_output()
+    if fdm["aero/alpha-max-rad"] <= 0.0:  # no <alphalimits>: the stall check and FGTrim need them
+        lo, hi = lift_curve_limits(str(root), name)
+        fdm["aero/alpha-min-rad"], fdm["aero/alpha-max-rad"] = lo, hi
     return fdm
+
+
+_LIFT_AIRSPEED_KTS = 60.0  # the lift curve's shape hardly depends on it (no Mach effects)
+_ALPHA_GRID_DEG = np.arange(-20.0, 40.01, 0.25)
+
+
+@lru_cache(maxsize=32)
+def lift_curve_limits(root: str, name: str) -> tuple[float, float]:
+    """(alpha_min, alpha_max) in rad of model ``name``: the angles of attack of the lift
+    curve's trough and peak with the controls neutral (C_L from JSBSim's own aerodynamics,
+    the wind-axis lift over qbar S, at every 0.25 deg from -20 to 40 deg in level flight at
+    60 kt), for a model that gives no ``<alphalimits>``. For JSBSim's c172p, which gives
+    them (-5.0, 16.0 deg), its peak is at 16.0 deg (tests/aircraft/test_model_outputs.py).
+    A curve without a peak below 40 deg is refused with a one-line error naming the
+    property to add."""
+    fdm = jsbsim.FGFDMExec(root)
+    fdm.set_debug_level(0)
+    with captured_log():
+        fdm.set_output_path(str(_output_sink()))
+        fdm.load_model(name)
+    fdm.disable_output()
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-kts"] = _LIFT_AIRSPEED_KTS
+    cl = []
+    for a in _ALPHA_GRID_DEG:
+        fdm["ic/alpha-deg"] = float(a)
+        fdm.run_ic()
+        cl.append(fdm["forces/fwz-aero-lbs"] / (fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"]))
+    cl = np.array(cl)
+    top = int(np.argmax(cl))
+    if top in (0, len(cl) - 1):
+        raise ValueError(
+            f"aircraft model {name!r} gives no <alphalimits> (aero/alpha-max-rad is 0) and its "
+            f"lift curve has no peak between {_ALPHA_GRID_DEG[0]:g} and "
+            f"{_ALPHA_GRID_DEG[-1]:g} deg; allowed: a model with <alphalimits> in its "
+            "<aerodynamics>")
+    low = int(np.argmin(cl[:top]))  # the trough before the peak: the negative stall
+    return float(np.radians(_ALPHA_GRID_DEG[low])), float(np.radians(_ALPHA_GRID_DEG[top]))
 
 
 @lru_cache(maxsize=1)

@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 
 import jsbsim
+import pytest
 
 from aircraft.models import open_model
 
@@ -38,3 +39,34 @@ def test_a_models_own_output_files_are_not_written(tmp_path, monkeypatch) -> Non
     for _ in range(240):
         fdm.run()
     assert {p.name: p.stat().st_size for p in out.glob("*.csv")} == sizes  # no more rows
+
+
+def test_a_model_without_alpha_limits_gets_them_from_its_lift_curve() -> None:
+    """JSBSim's J3Cub, c182 and pa28 give no <alphalimits>: aero/alpha-max-rad was 0 and the
+    stall check faulted at once ("angle of attack 0.0 deg above the stall angle 0.0 deg").
+    They get the angles of their lift curve's peak and trough; on c172p, which declares its
+    stall angle (16.04 deg), the same derivation finds the peak at 16 deg."""
+    import math
+
+    from aircraft.models import lift_curve_limits
+
+    root = Path(jsbsim.get_default_root_dir())
+    c172p = open_model(root, "c172p")
+    assert math.degrees(c172p["aero/alpha-max-rad"]) == pytest.approx(16.04, abs=0.01)  # its own
+    lo, hi = lift_curve_limits(str(root), "c172p")
+    assert math.degrees(hi) == pytest.approx(16.04, abs=0.5)
+    for name, stall in (("J3Cub", 15.0), ("c182", 16.0), ("pa28", 18.0)):
+        fdm = open_model(root, name)
+        hi = math.degrees(fdm["aero/alpha-max-rad"])
+        lo = math.degrees(fdm["aero/alpha-min-rad"])
+        assert hi == pytest.approx(stall, abs=0.5), name
+        assert -25.0 < lo < 0.0, name
+        # the peak is the lift curve's: C_L there beats C_L 2 deg either side
+        fdm["ic/h-sl-ft"], fdm["ic/vt-kts"] = 3000.0, 60.0
+
+        def cl(deg: float, fdm=fdm) -> float:
+            fdm["ic/alpha-deg"] = deg
+            fdm.run_ic()
+            return fdm["forces/fwz-aero-lbs"] / (fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"])
+
+        assert cl(hi) > cl(hi - 2.0) and cl(hi) > cl(hi + 2.0), name
