@@ -92,8 +92,8 @@ _ALPHA_GRID_DEG = np.arange(-20.0, 40.01, 0.25)
 def lift_curve_limits(root: str, name: str) -> tuple[float, float]:
     """(alpha_min, alpha_max) in rad of model ``name``: the angles of attack of the lift
     curve's trough and peak with the controls neutral (C_L from JSBSim's own aerodynamics,
-    the wind-axis lift over qbar S, at every 0.25 deg from -20 to 40 deg in level flight at
-    60 kt), for a model that gives no ``<alphalimits>``. For JSBSim's c172p, which gives
+    the wind-axis lift over qbar S, at every 0.25 deg from -20 to 40 deg, at 60 kt and
+    3000 ft), for a model that gives no ``<alphalimits>``. For JSBSim's c172p, which gives
     them (-5.0, 16.0 deg), its peak is at 16.0 deg (tests/aircraft/test_model_outputs.py).
     A curve without a peak below 40 deg is refused with a one-line error naming the
     property to add."""
