@@ -68,16 +68,9 @@ def open_model(root: Path, name: str) -> jsbsim.FGFDMExec:
     A model's own ``<output>`` directives (c172x logs to JSBout172B.csv) are switched off:
     they would print "unable to open" lines, or write CSV files into the model's root --
     the installed jsbsim package -- wherever it is writable. What JSBSim opens while it
-    loads goes to a scratch folder removed at exit."""
-    with captured_log() as log:
-        fdm = jsbsim.FGFDMExec(str(root))
-        fdm.set_debug_level(0)
-        fdm.set_output_path(str(_output_sink()))
-        ok = fdm.load_model(name)
-    if not ok:
-        tail = "; ".join(log.lines(jsbsim.LogLevel.WARN)[-3:]) or "no message"
-        raise ValueError(f"JSBSim could not load aircraft model {name!r} from {root}: {tail}")
-    fdm.disable_output()
+    loads goes to a scratch folder removed at exit. A model that gives no
+    ``<alphalimits>`` gets those of its lift curve (:func:`lift_curve_limits`)."""
+    fdm = _quiet_load(str(root), name)
     if fdm["aero/alpha-max-rad"] <= 0.0:  # no <alphalimits>: the stall check and FGTrim need them
         lo, hi = lift_curve_limits(str(root), name)
         fdm["aero/alpha-min-rad"], fdm["aero/alpha-max-rad"] = lo, hi
@@ -97,12 +90,7 @@ def lift_curve_limits(root: str, name: str) -> tuple[float, float]:
     them (-5.0, 16.0 deg), its peak is at 16.0 deg (tests/aircraft/test_model_outputs.py).
     A curve without a peak below 40 deg is refused with a one-line error naming the
     property to add."""
-    fdm = jsbsim.FGFDMExec(root)
-    fdm.set_debug_level(0)
-    with captured_log():
-        fdm.set_output_path(str(_output_sink()))
-        fdm.load_model(name)
-    fdm.disable_output()
+    fdm = _quiet_load(root, name)
     fdm["ic/h-sl-ft"] = 3000.0
     fdm["ic/vt-kts"] = _LIFT_AIRSPEED_KTS
     cl = []
@@ -120,6 +108,21 @@ def lift_curve_limits(root: str, name: str) -> tuple[float, float]:
             "<aerodynamics>")
     low = int(np.argmin(cl[:top]))  # the trough before the peak: the negative stall
     return float(np.radians(_ALPHA_GRID_DEG[low])), float(np.radians(_ALPHA_GRID_DEG[top]))
+
+
+def _quiet_load(root: str, name: str) -> jsbsim.FGFDMExec:
+    """Model ``name`` of root ``root`` in a fresh executive, its chatter captured (quoted if
+    loading fails) and its output directives off."""
+    with captured_log() as log:
+        fdm = jsbsim.FGFDMExec(root)
+        fdm.set_debug_level(0)
+        fdm.set_output_path(str(_output_sink()))
+        ok = fdm.load_model(name)
+    if not ok:
+        tail = "; ".join(log.lines(jsbsim.LogLevel.WARN)[-3:]) or "no message"
+        raise ValueError(f"JSBSim could not load aircraft model {name!r} from {root}: {tail}")
+    fdm.disable_output()
+    return fdm
 
 
 @lru_cache(maxsize=1)
