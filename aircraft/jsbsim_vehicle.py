@@ -107,7 +107,7 @@ class JSBSimVehicle:
         self.design = designed_autopilot(model, self.speed, self.altitude)
         self.autopilot = Autopilot(self.design.gains, 1.0 / self.rate_hz)
         bank = self.spec.bank_limit
-        r_min = self.speed**2 / (9.80665 * math.tan(bank))
+        r_min = self.spec.turn_radius(self.speed)  # the level turn at the bank limit
         self.min_turn_radius = r_min
         if l1_period is None:
             l1_period = math.pi * 2.0 * r_min / (l1_damping * self.speed)

@@ -21,8 +21,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-#: Standard gravity, m/s^2.
-G0 = 9.80665
+from flight.guidance import STANDARD_GRAVITY as G0  # one definition of g (m/s^2)
+
 #: ISA sea-level density, kg/m^3.
 RHO0 = 1.225
 #: Relative tolerance for derived entries: they are written with 4 digits.

@@ -96,12 +96,6 @@ class TrimResult:
     density: float
     residuals: dict[str, float]
 
-    @property
-    def lift_coefficient(self) -> float:
-        """C_L needed for 1 g at this speed and density (W / (q S)); for reports."""
-        spec = get_spec(self.model)
-        return 2.0 * spec.mass * 9.80665 / (self.density * self.airspeed**2 * spec.wing_area)
-
 
 def accelerations(fdm: jsbsim.FGFDMExec) -> dict[str, float]:
     """The six body-axis accelerations (m/s^2, rad/s^2) of the current state."""

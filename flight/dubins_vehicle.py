@@ -276,10 +276,6 @@ class DubinsVehicle:
         """The recorded track (None unless constructed with ``record_track=True``)."""
         return None if self._recorder is None else self._recorder.snapshot()
 
-    def clear_track(self) -> None:
-        if self._recorder is not None:
-            self._recorder.clear()
-
     # ------------------------------------------------------------------------ internals
 
     def _update_command(self) -> None:

@@ -100,9 +100,6 @@ class Case:
     scenario: dict[str, Any]  # the raw scenario document of this case
     seed_words: tuple[int, ...]  # SeedSequence spawn key
 
-    def seed_sequence(self, entropy: int) -> np.random.SeedSequence:
-        return np.random.SeedSequence(entropy, spawn_key=self.seed_words)
-
 
 @dataclass(frozen=True)
 class Experiment:

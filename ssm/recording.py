@@ -8,7 +8,6 @@ memory stays flat.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -152,6 +151,3 @@ def timing_stats(times: list[float]) -> dict[str, float | None]:
 def write_json(path: Path, data: dict[str, Any]) -> None:
     path.write_text(json.dumps(data, indent=2, default=_jsonable, allow_nan=False) + "\n")
 
-
-def finite_or_none(x: float) -> float | None:
-    return x if math.isfinite(x) else None

@@ -276,16 +276,6 @@ def _checker(ti, tj, ci, cj, k):
 
 
 @kernel
-def fsoa_sum(x0, y0, vx, vy, n, u0, H, step, h, nx, ny, k, pu, covered0, bstar, cumb,
-             ti, tj, anchor0, q0, found_t, n_found):
-    """:func:`fsoa_sum_joint` for one agent flying ``v[:n]`` from (x0, y0)."""
-    return fsoa_sum_joint(
-        np.array([x0]), np.array([y0]), vx[:n].copy().reshape(1, n),
-        vy[:n].copy().reshape(1, n), np.zeros(1, dtype=np.int64), np.array([n]), u0, H, step,
-        h, nx, ny, k, pu, covered0, bstar, cumb, ti, tj, anchor0, q0, found_t, n_found)
-
-
-@kernel
 def _known_sum(bstar, u, anchor, alive):
     r = 0.0
     for lam in range(anchor.shape[0]):
