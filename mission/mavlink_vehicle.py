@@ -166,7 +166,6 @@ class MavlinkVehicle:
         self._guided: WaypointPath | None = None  # the path guided mode follows
         self._carrot_s = 0.0  # arc length of the carrot along it
         self._sent_carrot: tuple[float, float] | None = None
-        self._last_mode: int | None = None
         self._armed = False
         self.lag_s = 0.0
         self.uploads = 0
@@ -348,7 +347,6 @@ class MavlinkVehicle:
             self.height_agl = msg.relative_alt / 1000.0
         elif kind == "HEARTBEAT" and self._from_vehicle(msg):
             if msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID:
-                self._last_mode = msg.custom_mode
                 self._armed = bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
         elif kind == "MISSION_ITEM_REACHED" and self._from_vehicle(msg):
             self.reached.append(msg.seq)

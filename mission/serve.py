@@ -232,13 +232,11 @@ class ServedAircraft:
         self._route_heights: list[float] = []
         self._route_reached = 0
         self._next_slow = 0.0
-        self._last_position = (float(x), float(y))
         self.fault: str | None = None
         self.counts = {"messages": 0, "commands": 0, "reached": 0}
         self.speedup = float(cfg.speedup)  # SIM_SPEEDUP may change it (set_speedup)
         self._clock_base = (0, 0.0)  # (ticks, sim_time) when the speed-up last changed
         self.params = ParameterServer(self)
-        self._pending_current = False
 
     # ------------------------------------------------------------------------------ loop
 

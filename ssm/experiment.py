@@ -13,7 +13,6 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -501,9 +500,3 @@ def flatten_summary(summary: dict[str, Any]) -> tuple[dict[str, Any], dict[str, 
         metrics["outside_arena_fraction"] = sum(outside) / len(outside) if outside else None
     return metrics, {k: flat.get(k) for k in TIMINGS}
 
-
-def iter_labels(exp: Experiment, dim: str) -> Iterator[Any]:
-    if dim == "planner":
-        yield from exp.planners
-    else:
-        yield from next(a for a in exp.axes if a.name == dim).labels
