@@ -16,8 +16,8 @@ from ssm.validation import ConfigError, positive_float_arg
 
 
 def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``aircraft`` command (sub-command ``design``) to an ``add_subparsers()``
-    object; returns its parser."""
+    """Add the ``aircraft`` command (sub-commands ``design`` and ``list``) to an
+    ``add_subparsers()`` object; returns its parser."""
     aircraft = subparsers.add_parser(
         "aircraft",
         help="JSBSim aircraft models: trim, linearisation and autopilot design",
@@ -40,7 +40,32 @@ def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
                         help="height above ground in m (default 100; 1000 for c172p)")
     design.add_argument("--json", type=Path, help="also write the report as JSON here")
     design.set_defaults(func=run_aircraft)
+    listing = sub.add_parser(
+        "list",
+        help="the aircraft models MODEL can name, with their flight envelope",
+        description="List the JSBSim models of aircraft/specs.toml: where they are loaded "
+        "from, cruise speed and range, bank limit, stall speed and minimum turning radius "
+        "(the level-turn formula at the bank limit; `ssm aircraft design MODEL --json` also "
+        "measures it).",
+        epilog="Example: ssm aircraft list",
+    )
+    listing.set_defaults(func=list_aircraft)
     return aircraft
+
+
+def list_aircraft(args) -> int:
+    """Run ``ssm aircraft list``: one line per model of aircraft/specs.toml."""
+    from aircraft.models import available_models, get_spec, model_root
+
+    print(f"{'model':<14} {'cruise m/s':>10} {'range m/s':>11} {'bank deg':>8} "
+          f"{'stall m/s':>9} {'r_min m':>8}  title (root)")  # stall: sea level, r_min: at cruise
+    for name in available_models():
+        s = get_spec(name)
+        lo, hi = s.cruise_speed_min, s.cruise_speed_max
+        print(f"{name:<14} {s.cruise_speed:>10.1f} {f'{lo:g}-{hi:g}':>11} "
+              f"{math.degrees(s.bank_limit):>8.0f} {s.stall_speed:>9.1f} "
+              f"{s.min_turn_radius:>8.1f}  {s.title} ({model_root(s)})")
+    return 0
 
 
 def run_aircraft(args) -> int:

@@ -78,3 +78,23 @@ def test_design_json_holds_a_checkable_linear_model_poles_and_flyability(tmp_pat
     assert fly["stall_speed_in_turn_mps"] < v
     assert fly["turn_radius_formula_m"] == pytest.approx(v**2 / 9.80665, rel=1e-6)  # tan 45 deg
     assert 0.95 <= fly["turn_radius_measured_m"] / fly["turn_radius_formula_m"] <= 1.15
+
+
+def test_list_names_every_model_with_its_envelope(capsys: pytest.CaptureFixture[str]) -> None:
+    import math
+
+    from aircraft.models import available_models, get_spec
+
+    args = _parse("aircraft", "list")
+    assert run_aircraft is not args.func and args.func(args) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[1:]}
+    assert sorted(rows) == sorted(available_models())
+    for name, cols in rows.items():
+        s = get_spec(name)
+        cruise, _, bank, stall, r_min = (float(c) if "-" not in c else c for c in cols[1:6])
+        assert cruise == pytest.approx(s.cruise_speed, abs=0.05)
+        assert bank == pytest.approx(math.degrees(s.bank_limit), abs=0.5)
+        assert stall == pytest.approx(math.sqrt(2 * s.mass * 9.80665 / (1.225 * s.wing_area
+                                                                         * s.cl_max)), abs=0.06)
+        assert r_min == pytest.approx(s.cruise_speed**2 / (9.80665 * math.tan(s.bank_limit)),
+                                      abs=0.06)
