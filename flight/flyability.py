@@ -275,15 +275,17 @@ def assess(
     for a in range(inp.n_agents):
         wins = [w for w in inp.windows if w.agent == a]
         h0 = inp.initial_headings[a] if a < len(inp.initial_headings) else None
-        planned = fly_planned(wins, inp.speed, dt)
         fault = None
         try:
             flown = fly_windows(wins, vehicle.make(a), inp.speed, dt, h0, progress)
         except VehicleFault as exc:
-            fault = f"{exc.kind}: {exc}"
-            flown = Samples(planned.t[:1], planned.xy[:1], np.zeros(1), np.ones(1))
+            fault = f"{exc.kind}: {exc}"  # the flight is the plan's first point only
+            flown = Samples(np.array([wins[0].t0]), wins[0].points[:1].astype(float),
+                            np.zeros(1), np.ones(1))
         if inp.path_radius_m > 0.0:  # the plan is the flight the planner predicted (D66)
             planned = fly_predicted(wins, flown, inp.speed, dt, inp.path_radius_m)
+        else:
+            planned = fly_planned(wins, inp.speed, dt)
         m = agent_metrics(wins, planned, flown, inp.grid, inp.speed, tol, every,
                           run=inp.kind == "run", planned_flight=inp.path_radius_m > 0.0)
         verdict, reasons = judge_agent(m, inp.grid.h, vehicle.bank_limit_deg, th)

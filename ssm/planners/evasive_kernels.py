@@ -499,7 +499,8 @@ def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, step, h, nx, ny, k, o
         vx[s] = cand_x[seq[s]]
         vy[s] = cand_y[seq[s]]
     if rc > 0.0:
-        _flight_centres(seq, na, vx, vy, x0, y0, th0, rc, step, h, nx, ny, k, out)
+        _flight_centres(seq, na, vx, vy, cand_x, cand_y, x0, y0, th0, rc, step, h, nx, ny, k,
+                        out)
         return
     px, py, seg = x0, y0, 0
     for u in range(out.shape[0]):
@@ -509,19 +510,16 @@ def _agent_cells(seq, na, cand_x, cand_y, x0, y0, th0, rc, step, h, nx, ny, k, o
 
 
 @kernel
-def _flight_centres(seq, na, vx, vy, x0, y0, th0, rc, step, h, nx, ny, k, out):
-    """:func:`_agent_cells` for the vehicle path model (D66): the waypoints ``v[:na]`` the
-    flight can use within the horizon (:func:`key_length`) flown by the vehicle's L1
-    guidance (:func:`ssm.planners.curve_kernels.fly_l1`) for rc of a step or more -- its
-    position after each step is where the footprint is centred then (physically: outside
-    the arena it covers what it overlaps) --, else as the polyline."""
+def _flight_centres(seq, na, vx, vy, cand_x, cand_y, x0, y0, th0, rc, step, h, nx, ny, k,
+                    out):
+    """:func:`_agent_cells` for the vehicle path model (D66): the waypoints ``v[:na]`` (of
+    the candidates ``seq[:na]``) the flight can use within the horizon (:func:`key_length`,
+    :func:`reached_vertices`) flown by the vehicle's L1 guidance
+    (:func:`ssm.planners.curve_kernels.fly_l1`) for rc of a step or more -- its position
+    after each step is where the footprint is centred then (physically: outside the arena
+    it covers what it overlaps) --, else as the polyline."""
     H = out.shape[0]
-    far = key_length(H, step, rc)
-    used, px, py, dist = 0, x0, y0, 0.0
-    while used < na and dist < far:
-        dist += math.hypot(vx[used] - px, vy[used] - py)
-        px, py = vx[used], vy[used]
-        used += 1
+    used = reached_vertices(seq, na, cand_x, cand_y, x0, y0, key_length(H, step, rc))
     if not predicts_flight(rc, step):
         px, py, seg = x0, y0, 0
         for u in range(H):
@@ -584,16 +582,24 @@ def _key(seqs, n, cand_x, cand_y, x0, y0, need):
     rest never being reached."""
     a, b = kernels.HASH0
     for ag in range(n.shape[0]):
-        px, py, flown = x0[ag], y0[ag], 0.0
-        for s in range(n[ag]):
-            if flown >= need:
-                break
-            c = seqs[ag, s]
-            flown += math.hypot(cand_x[c] - px, cand_y[c] - py)
-            px, py = cand_x[c], cand_y[c]
-            a, b = kernels.mix(a, b, c + 1)
+        for s in range(reached_vertices(seqs[ag], n[ag], cand_x, cand_y, x0[ag], y0[ag], need)):
+            a, b = kernels.mix(a, b, seqs[ag, s] + 1)
         a, b = kernels.mix(a, b, 0)  # the end of one agent's part
     return a, b
+
+
+@kernel
+def reached_vertices(seq, n, cand_x, cand_y, x0, y0, need):
+    """How many of the candidates ``seq[:n]`` a route from (x0, y0) uses within ``need``
+    metres: up to the one it heads for then (the straight legs; the memo key and the
+    vehicle path model's flight take the same ones, so a key determines the value)."""
+    used, px, py, dist = 0, x0, y0, 0.0
+    while used < n and dist < need:
+        c = seq[used]
+        dist += math.hypot(cand_x[c] - px, cand_y[c] - py)
+        px, py = cand_x[c], cand_y[c]
+        used += 1
+    return used
 
 
 @kernel
