@@ -136,6 +136,10 @@ class MavLink:
             # UDP: the peer's port is closed for now (ICMP unreachable) or the buffer is
             # full; MAVLink's timeouts and retries cover a lost datagram.
             pass
+        except (BrokenPipeError, ConnectionResetError):
+            # TCP: the peer closed before we read its EOF (a client that disconnects while
+            # our streams go out); a server waits for the next client, a client is told.
+            self._drop_tcp_peer()
 
     # --- public API -------------------------------------------------------------------------
 

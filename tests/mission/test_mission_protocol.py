@@ -123,6 +123,47 @@ def test_tcp_link():
         stop_process(proc)
 
 
+def test_a_tcp_server_outlives_a_client_that_leaves_while_it_sends():
+    """The race CI met: the client closes, the server sends before reading the EOF; the
+    second send is a broken pipe. The server must wait for the next client, not die."""
+    import socket
+
+    from mission.link import MavLink
+
+    with MavLink(f"tcpin:{LOCALHOST}:0", 1, 1) as server:
+        port = server.local_address[1]
+        first = socket.create_connection((LOCALHOST, port))
+        server.recv(0.2)  # accepts it
+        first.close()
+        time.sleep(0.1)
+        beat = server.mav.heartbeat_encode(1, 3, 0, 0, 0)
+        for _ in range(5):
+            server.send(beat)  # no BrokenPipeError
+        with MavLink(f"tcp:{LOCALHOST}:{port}") as client:
+            server.recv(0.2)  # accepts the second client
+            server.send(beat)
+            msg = client.recv(2.0)
+            assert msg is not None and msg.get_type() == "HEARTBEAT"
+
+
+def test_a_tcp_client_is_told_when_the_server_is_gone():
+    import socket
+
+    from mission.link import MavLink
+
+    with socket.socket() as listener:
+        listener.bind((LOCALHOST, 0))
+        listener.listen(1)
+        with MavLink(f"tcp:{LOCALHOST}:{listener.getsockname()[1]}") as client:
+            conn, _ = listener.accept()
+            conn.close()
+            time.sleep(0.1)
+            beat = client.mav.heartbeat_encode(6, 8, 0, 0, 0)
+            with pytest.raises(ConnectionError, match="closed the connection"):
+                for _ in range(5):
+                    client.send(beat)
+
+
 # --- vehicles that say no ---------------------------------------------------------------------
 
 
