@@ -43,11 +43,13 @@ GM_DB_MIN = 6.0  # required gain margin of every loop (dB)
 PM_DEG_MIN = 45.0  # required phase margin of every loop (deg)
 _GM_TARGET, _PM_TARGET = GM_DB_MIN + 1.0, PM_DEG_MIN + 5.0  # design with some room
 SAT_FRACTION = 0.5  # share of the surface travel used by the proportional term
+ROLL_SAT_FRACTION = 1.0  # ... in roll: the whole travel at an error of the bank limit (gusts)
 THETA_ERROR_MAX = math.radians(10.0)  # pitch error that uses SAT_FRACTION of the elevator
 ZETA_ROLL, ZETA_PITCH, ZETA_ALT, ZETA_SPEED = 0.8, 0.8, 0.9, 0.9
 BANDWIDTH_SEPARATION = 8.0  # pitch / altitude and pitch / airspeed bandwidth ratio
 DUTCH_ROLL_ZETA = 0.5
 THETA_LIMIT = math.radians(15.0)  # pitch command limit about the trim
+ROLL_INTEGRATOR_BAND = math.radians(3.0)  # the roll integrator runs only this near the command
 RATE_HZ = 120.0
 _CHANNELS = ("elevator", "throttle", "aileron", "rudder", "theta_cmd")
 
@@ -325,7 +327,7 @@ def design_autopilot(lm: LinearModel, spec: AircraftSpec, max_iter: int = 40) ->
     """Design the autopilot for the trim of ``lm`` by the rule of this module."""
     notes: list[str] = []
     a2p = abs(lm.b("p", "aileron"))
-    w_phi = math.sqrt(a2p * SAT_FRACTION / spec.bank_limit)
+    w_phi = math.sqrt(a2p * ROLL_SAT_FRACTION / spec.bank_limit)
     a2t, a3t = -lm.a("q", "w") * lm.trim.airspeed, abs(lm.b("q", "elevator"))
     w_theta = math.sqrt(a3t * SAT_FRACTION / THETA_ERROR_MAX)
     w_out = math.sqrt(max(a2t, 0.0) + w_theta**2) / BANDWIDTH_SEPARATION
@@ -416,7 +418,8 @@ class Autopilot:
         e_phi = phi_c - phi
         aileron = g.aileron_trim + g.roll_sign * (g.roll_kp * e_phi + g.roll_ki * self.z_phi - g.roll_kd * p)
         if -1.0 < aileron < 1.0:
-            self.z_phi += e_phi * dt
+            if -ROLL_INTEGRATOR_BAND < e_phi < ROLL_INTEGRATOR_BAND:
+                self.z_phi += e_phi * dt
         else:
             aileron = 1.0 if aileron > 0.0 else -1.0
         # yaw damper (washout: x_w follows r with time constant yaw_washout)

@@ -33,18 +33,26 @@ def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
         "gain/phase margins and step responses.",
         epilog="Example: ssm aircraft design aerosonde --speed 25 --altitude 100",
     )
-    design.add_argument("model", metavar="MODEL", help="model name, e.g. aerosonde, skywalker_x8, c172p")
-    design.add_argument("--speed", type=positive_float_arg,
-                        help="true airspeed in m/s (default: the model's cruise speed)")
-    design.add_argument("--altitude", type=positive_float_arg, default=None,
-                        help="height above ground in m (default 100; 1000 for c172p)")
-    design.add_argument("--json", type=Path, help="also write the report as JSON here")
+    _design_point_arguments(design)
     design.set_defaults(func=run_aircraft)
+    info = sub.add_parser(
+        "info",
+        help="what a flyability check needs of MODEL: envelope, stall, turning radius, modes",
+        description="Where MODEL is loaded from, its spec (given and derived from the JSBSim "
+        "model), the trim at its design point, its stall speed (formula and the lowest "
+        "speed that trims), its minimum turning radius (level-turn formula and measured in "
+        "a steady turn the autopilot flies at the bank limit), its modes and whether the "
+        "designed autopilot meets its margins.",
+        epilog="Examples: ssm aircraft info aerosonde; ssm aircraft info ./my_aircraft/J3Cub",
+    )
+    _design_point_arguments(info)
+    info.set_defaults(func=info_aircraft)
     listing = sub.add_parser(
         "list",
         help="the aircraft models MODEL can name, with their flight envelope",
-        description="List the JSBSim models of aircraft/specs.toml: where they are loaded "
-        "from, cruise speed and range, bank limit, stall speed and minimum turning radius "
+        description="List the JSBSim models of aircraft/specs.toml and the aircraft "
+        "folders on the search path SSM_AIRCRAFT_PATH: where they are loaded from, cruise "
+        "speed and range, bank limit, stall speed and minimum turning radius "
         "(the level-turn formula at the bank limit; `ssm aircraft design MODEL --json` also "
         "measures it).",
         epilog="Example: ssm aircraft list",
@@ -53,25 +61,47 @@ def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
     return aircraft
 
 
+def _design_point_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("model", metavar="MODEL",
+                   help="a model name (aerosonde, skywalker_x8, c172p, or one on "
+                   "SSM_AIRCRAFT_PATH) or the path of an aircraft folder (docs/aircraft.md)")
+    p.add_argument("--speed", type=positive_float_arg,
+                   help="true airspeed in m/s (default: the model's cruise speed)")
+    p.add_argument("--altitude", type=positive_float_arg, default=None,
+                   help="height above ground in m (default: the model's design altitude)")
+    p.add_argument("--json", type=Path, help="also write the report as JSON here")
+
+
 def list_aircraft(args) -> int:
-    """Run ``ssm aircraft list``: one line per model of aircraft/specs.toml."""
-    from aircraft.models import available_models, get_spec, model_root
+    """Run ``ssm aircraft list``: one line per model of aircraft/specs.toml and of the
+    search path."""
+    from aircraft.folders import SEARCH_PATH_ENV, search_path
+    from aircraft.models import available_models, get_spec, model_location
 
     print(f"{'model':<14} {'cruise m/s':>10} {'range m/s':>11} {'bank deg':>8} "
-          f"{'stall m/s':>9} {'r_min m':>8}  title (root)")  # stall: sea level, r_min: at cruise
+          f"{'stall m/s':>9} {'r_min m':>8}  title (folder)")  # stall: sea level, r_min: at cruise
     for name in available_models():
-        s = get_spec(name)
+        try:
+            s = get_spec(name)
+        except ValueError as e:  # a broken folder on the search path: say so, list the rest
+            print(f"{name:<14} cannot be used: {e}")
+            continue
         lo, hi = s.cruise_speed_min, s.cruise_speed_max
-        print(f"{name:<14} {s.cruise_speed:>10.1f} {f'{lo:g}-{hi:g}':>11} "
+        print(f"{name:<14} {s.cruise_speed:>10.1f} {f'{lo:.3g}-{hi:.3g}':>11} "
               f"{math.degrees(s.bank_limit):>8.0f} {s.stall_speed:>9.1f} "
-              f"{s.min_turn_radius:>8.1f}  {s.title} ({model_root(s)})")
+              f"{s.min_turn_radius:>8.1f}  {s.title} ({model_location(s)})")
+    entries = search_path()
+    print(f"search path {SEARCH_PATH_ENV}: "
+          + (", ".join(str(p) for p in entries) if entries else "not set")
+          + "; any aircraft folder can also be named by its path (docs/aircraft.md)")
     return 0
 
 
-def run_aircraft(args) -> int:
-    """Run ``ssm aircraft design``: print the report; 0 if every loop meets its margins,
-    1 if one does not; ConfigError on a bad model name or an untrimmable condition."""
-    from aircraft.autopilot import GM_DB_MIN, PM_DEG_MIN, closed_loop_poles, design_autopilot
+def _designed(args):
+    """Trim, linearise and design the autopilot of ``args.model`` at ``args.speed`` and
+    ``args.altitude`` (defaults: its cruise speed and design altitude); bad input is a
+    ConfigError."""
+    from aircraft.autopilot import design_autopilot
     from aircraft.linearize import linearize
     from aircraft.models import get_spec
     from aircraft.trim import TrimError, trim_model
@@ -81,13 +111,21 @@ def run_aircraft(args) -> int:
     except ValueError as e:
         raise ConfigError(str(e)) from None
     speed = args.speed if args.speed is not None else spec.cruise_speed
-    altitude = args.altitude if args.altitude is not None else (1000.0 if spec.root == "jsbsim" else 100.0)
+    altitude = args.altitude if args.altitude is not None else spec.design_altitude
     try:
         fdm, trim = trim_model(args.model, speed, altitude)
     except TrimError as e:
         raise ConfigError(str(e)) from None
     lm = linearize(fdm, trim)
-    rep = design_autopilot(lm, spec)
+    return spec, fdm, trim, lm, design_autopilot(lm, spec)
+
+
+def run_aircraft(args) -> int:
+    """Run ``ssm aircraft design``: print the report; 0 if every loop meets its margins,
+    1 if one does not; ConfigError on a bad model name or an untrimmable condition."""
+    from aircraft.autopilot import GM_DB_MIN, PM_DEG_MIN, closed_loop_poles
+
+    spec, fdm, trim, lm, rep = _designed(args)
     lines = [
         f"{spec.title}",
         f"trim at {trim.airspeed:.2f} m/s, {trim.altitude:.0f} m: alpha {math.degrees(trim.alpha):.2f} deg, "
@@ -127,9 +165,64 @@ def run_aircraft(args) -> int:
             "gains": asdict(g),
             "flyability": flyability_doc(args.model, spec, trim, fdm),
         }
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc, indent=2, default=float))
+        _write_json(args.json, doc)
     return 0 if rep.ok() else 1
+
+
+def info_aircraft(args) -> int:
+    """Run ``ssm aircraft info``: the aircraft as a flyability check sees it; 0 if the
+    designed autopilot meets its margins, 1 if not; ConfigError on bad input."""
+    from aircraft.models import model_location, model_root
+    from aircraft.trim import min_trim_speed
+
+    spec, fdm, trim, _, rep = _designed(args)
+    fly = flyability_doc(args.model, spec, trim, fdm)
+    lowest = min_trim_speed(args.model, trim.altitude)
+    where = model_location(spec)
+    origin = (f"aircraft folder {where} (engines and systems not in it: {model_root(spec)})"
+              if spec.folder else f"{where}")
+    derived = ("from the model: mass, wing area, C_L max; by formula: stall speed, turning "
+               "radius" if spec.folder else "aircraft/specs.toml, derived entries checked")
+    failed = [k for k, m in rep.margins.items() if not m.ok()]
+    lines = [
+        f"{spec.name}: {spec.title}",
+        f"  loaded from {origin}",
+        f"  spec ({derived}): cruise {spec.cruise_speed:g} m/s (range "
+        f"{spec.cruise_speed_min:.3g}-{spec.cruise_speed_max:.3g}), bank limit "
+        f"{math.degrees(spec.bank_limit):g} deg, max load factor {spec.max_load_factor:g}, "
+        f"mass {spec.mass:.4g} kg, wing area {spec.wing_area:.4g} m^2, C_L max "
+        f"{spec.cl_max:.3f}, rudder: {'yes' if spec.has_rudder else 'no'}",
+        f"trim at {trim.airspeed:.2f} m/s, {trim.altitude:.0f} m: alpha "
+        f"{math.degrees(trim.alpha):.2f} deg, throttle {trim.throttle:.3f}, elevator "
+        f"{trim.elevator:+.3f}",
+        f"stall speed: {spec.stall_speed:.2f} m/s at sea level, "
+        f"{fly['stall_speed_mps']:.2f} m/s here, {fly['stall_speed_in_turn_mps']:.2f} m/s "
+        f"in a level turn at the bank limit (formula); lowest speed that trims here "
+        f"{lowest:.2f} m/s",
+        f"minimum turning radius at {trim.airspeed:g} m/s and "
+        f"{math.degrees(spec.bank_limit):g} deg bank: {fly['turn_radius_formula_m']:.1f} m "
+        f"(level-turn formula), {fly['turn_radius_measured_m']:.1f} m (measured, steady "
+        "turn flown by the autopilot)",
+        "modes (open loop): " + ", ".join(
+            f"{m.name} wn {m.wn:.3g} zeta {m.zeta:.2f}" for m in rep.modes.values()),
+        "autopilot: " + ("every loop meets its gain and phase margins" if not failed else
+                         "margins missed on " + ", ".join(failed))
+        + " (`ssm aircraft design` for the details)",
+    ]
+    lines.extend(f"note: {n}" for n in rep.notes)
+    print("\n".join(lines))
+    if args.json is not None:
+        doc = {"model": args.model, "spec": asdict(spec), "trim": asdict(trim),
+               "lowest_trim_speed_mps": lowest, "flyability": fly,
+               "modes": {k: {"wn": m.wn, "zeta": m.zeta} for k, m in rep.modes.items()},
+               "margins_met": not failed}
+        _write_json(args.json, doc)
+    return 0 if not failed else 1
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=2, default=float))
 
 
 def linear_model_doc(lm) -> dict:

@@ -16,7 +16,7 @@ Faults raise :class:`ssm.vehicle.VehicleFault` from ``advance``: ``"nan_state"``
 ``"ground_contact"`` (below :data:`MIN_AGL`), ``"stall"`` (angle of attack above the
 model's stall angle, JSBSim's ``aero/alpha-max-rad``), ``"bank_limit"`` (bank more than
 :data:`BANK_MARGIN` beyond the spec's limit), ``"load_factor"`` (beyond the spec's
-limit), ``"loss_of_control"`` (pitch beyond +-60 deg). A condition that cannot be
+structural ``limit_load_factor``, gusts included), ``"loss_of_control"`` (pitch beyond +-60 deg). A condition that cannot be
 trimmed raises :class:`aircraft.trim.TrimError` (also a VehicleFault, kind
 ``"trim_failed"``) from the constructor or ``reset``.
 """
@@ -31,15 +31,38 @@ import numpy as np
 from aircraft.autopilot import Autopilot, DesignReport, design_autopilot
 from aircraft.linearize import linearize
 from aircraft.models import FT, get_spec, load_fdm
-from aircraft.trim import DEFAULT_LATITUDE, DEFAULT_LONGITUDE, trim_fdm, trim_model
+from aircraft.trim import (
+    DEFAULT_LATITUDE,
+    DEFAULT_LONGITUDE,
+    start_in_wind,
+    trim_fdm,
+    trim_model,
+)
 from flight.guidance import L1Guidance, L1Params, legs_from
 from mission.geo import GeoReference
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
 
 MIN_AGL = 2.0  # m: lower than this the aircraft has hit the ground (flat arena)
+#: The strongest steady wind, as a fraction of the airspeed, the aircraft is flown in: the
+#: upwind ground speed is then 0.4 V and the downwind turn (1 + 0.6)^2 = 2.6 times as wide
+#: over the ground as in still air. Tested from every direction with moderate turbulence
+#: (tests/aircraft/test_wind.py); a stronger wind is refused before anything runs.
+MAX_WIND_FRACTION = 0.6
+
+
+def wind_problem(speed: float, wind: tuple[float, float]) -> str | None:
+    """Why ``wind`` (m/s, east, north) is too strong for an aircraft flying ``speed``
+    (m/s), as the tail of a one-line error; None if it is not."""
+    w = math.hypot(*wind)
+    if w <= MAX_WIND_FRACTION * speed:
+        return None
+    return (f"({w:.3g} m/s) is too strong for an airspeed of {speed:g} m/s; allowed: at most "
+            f"{MAX_WIND_FRACTION:g} of the airspeed, {MAX_WIND_FRACTION * speed:.3g} m/s (the "
+            "upwind ground speed 0.4 V, the downwind turn 2.6 times as wide)")
+
+
 BANK_MARGIN = math.radians(20.0)  # transient bank overshoot tolerated beyond the limit
 PITCH_LIMIT = math.radians(60.0)
-_LOAD_MARGIN = 0.5  # g beyond max_load_factor: gust-free flight never gets near it
 
 
 @lru_cache(maxsize=32)
@@ -97,6 +120,9 @@ class JSBSimVehicle:
         self.fdm, self.spec = load_fdm(model, 1.0 / self.rate_hz)
         self.geo = geo or GeoReference(DEFAULT_LATITUDE, DEFAULT_LONGITUDE, 0.0)
         self.wind = (float(wind[0]), float(wind[1]))
+        problem = wind_problem(self.speed, self.wind)
+        if problem:
+            raise ValueError(f"wind = {list(self.wind)} {problem}")
         if turbulence not in TURBULENCE:
             raise ValueError(f"turbulence = {turbulence!r} is not allowed; allowed: "
                              + ", ".join(repr(t) for t in TURBULENCE))
@@ -128,19 +154,25 @@ class JSBSimVehicle:
     # ------------------------------------------------------------------ setup
 
     def _trim(self, x: float, y: float, heading: float) -> None:
+        """Trim at (x, y) flying the course ``heading`` over the ground, in the steady wind:
+        trimmed in still air, nose crabbed into the crosswind by asin(w_perp / V), then
+        moved into the wind with the air-relative state kept (no gust at t = 0)."""
         lat, lon, _ = self.geo.to_geodetic(x, y, 0.0)
-        psi = (90.0 - math.degrees(heading)) % 360.0
+        we, wn = self.wind
+        w_perp = -we * math.sin(heading) + wn * math.cos(heading)
+        nose = heading - math.asin(max(-1.0, min(1.0, w_perp / self.speed)))
+        psi = (90.0 - math.degrees(nose)) % 360.0
         self.trim = trim_fdm(self.fdm, self.spec, self.speed, self.altitude,
                              psi_deg=psi, latitude=lat, longitude=lon)
+        if we or wn:
+            start_in_wind(self.fdm, self.wind)
 
     def _set_atmosphere(self) -> None:
-        """Steady wind and turbulence, switched on once trimmed (FGTrim does not trim these
-        models in wind; the aircraft meets the wind at t = 0 and the autopilot takes up the
-        airspeed change)."""
-        self.fdm["atmosphere/wind-east-fps"] = self.wind[0] / FT
-        self.fdm["atmosphere/wind-north-fps"] = self.wind[1] / FT
+        """Turbulence about the steady wind the trim started in (:meth:`_trim`)."""
         severity, w20_kt = TURBULENCE[self.turbulence]
-        self.fdm["simulation/randomseed"] = self.seed
+        # JSBSim's generator is a linear congruential one, whose seeds 0 and 1 give the
+        # same stream (agents 0 and 1 of a seed-0 scenario met the same turbulence)
+        self.fdm["simulation/randomseed"] = self.seed + 1
         self.fdm["atmosphere/turb-type"] = 3 if severity else 0
         self.fdm["atmosphere/turbulence/milspec/severity"] = severity
         self.fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = (
@@ -241,7 +273,7 @@ class JSBSimVehicle:
         h_c, v_c = self.altitude_command, self.speed_command
         alpha_max = n["alpha_max"].get_double_value()
         bank_fault = self.spec.bank_limit + BANK_MARGIN
-        n_max = self.spec.max_load_factor + _LOAD_MARGIN
+        n_max = self.spec.limit_load_factor
         phi_c = 0.0  # no path: wings level
         steps = self._steps
         try:
@@ -295,7 +327,8 @@ class JSBSimVehicle:
                 nz = get_nz()
                 if abs(nz) > n_max:
                     self._steps = steps
-                    self._fault("load_factor", f"load factor {nz:.2f} g beyond {self.spec.max_load_factor} g")
+                    self._fault("load_factor", f"load factor {nz:.2f} g beyond the structure's "
+                                f"{n_max:g} g (limit_load_factor)")
         finally:
             self._steps = steps
         self._time = t_end

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import jsbsim
 import numpy as np
 
-from aircraft.models import FT
+from aircraft.jsbsim_load import FT, run_ic
 from aircraft.trim import TrimResult
 
 STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h")
@@ -96,9 +96,9 @@ def _set_state(fdm: jsbsim.FGFDMExec, x0: dict[str, float], x: np.ndarray) -> No
 def _run(fdm: jsbsim.FGFDMExec) -> None:
     fdm.set_trim_status(True)
     try:
-        fdm.run_ic()
+        run_ic(fdm)
         fdm.get_propulsion().get_steady_state()
-        fdm.run_ic()  # forces again, now with the relaxed propeller
+        run_ic(fdm)  # forces again, now with the relaxed propeller
     finally:
         fdm.set_trim_status(False)
 

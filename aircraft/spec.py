@@ -30,7 +30,7 @@ DERIVED_RTOL = 2e-3
 
 SPECS_FILE = Path(__file__).with_name("specs.toml")
 
-ROOTS = ("project", "jsbsim")
+ROOTS = ("project", "jsbsim", "folder")
 
 
 @dataclass(frozen=True)
@@ -50,11 +50,11 @@ class AircraftSpec:
     bank_limit: float
     min_turn_radius: float
     max_load_factor: float
+    limit_load_factor: float  # g the structure takes (gusts included): the vehicle faults beyond
+    design_altitude: float  # m above ground: where `ssm aircraft design/info` trim by default
     has_rudder: bool
-    start_engine: bool
-    aileron_property: str
-    rudder_property: str
     sources: tuple[str, ...]
+    folder: str = ""  # root "folder": the aircraft folder (NAME/NAME.xml) it is loaded from
 
     def turn_radius(self, airspeed: float, bank: float | None = None) -> float:
         """Radius of a level coordinated turn, m, at ``bank`` (default: the limit)."""
@@ -103,8 +103,8 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
     known = {
         "title", "root", "mass_kg", "wing_area_m2", "cl_max", "stall_speed_mps",
         "cruise_speed_mps", "cruise_speed_range_mps", "bank_limit_deg",
-        "min_turn_radius_m", "max_load_factor", "has_rudder", "start_engine",
-        "aileron_property", "rudder_property", "sources",
+        "min_turn_radius_m", "max_load_factor", "limit_load_factor", "design_altitude_m", "has_rudder", "sources",
+        "folder",
     }
     unknown = sorted(set(table) - known)
     if unknown:
@@ -117,6 +117,12 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
     bank_deg = _number(table, name, "bank_limit_deg", 5.0, 75.0)
     radius = _number(table, name, "min_turn_radius_m", 1.0, 1e5)
     n_max = _number(table, name, "max_load_factor", 1.0, 10.0)
+    n_limit = _number(table, name, "limit_load_factor", 1.0, 15.0)
+    altitude = _number(table, name, "design_altitude_m", 1.0, 20000.0)
+    if n_limit < n_max:
+        raise ValueError(f"aircraft spec {name}: limit_load_factor = {n_limit!r} is below "
+                         f"max_load_factor = {n_max!r}; allowed: the structure's limit, at least "
+                         "the manoeuvring limit the planners fly to")
 
     speeds = table.get("cruise_speed_range_mps")
     if (
@@ -142,10 +148,15 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
             f"{1.0 / math.cos(bank):.3f} of a level turn at bank_limit_deg = {bank_deg!r}"
         )
 
+    root = _text(table, name, "root", ROOTS)
+    folder = table.get("folder", "")
+    if (root == "folder") != bool(folder) or not isinstance(folder, str):
+        raise ValueError(f"aircraft spec {name}: folder = {folder!r} must name the aircraft "
+                         "folder exactly when root = 'folder'")
     return AircraftSpec(
         name=name,
         title=_text(table, name, "title"),
-        root=_text(table, name, "root", ROOTS),
+        root=root,
         mass=mass,
         wing_area=area,
         cl_max=cl_max,
@@ -156,11 +167,11 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
         bank_limit=bank,
         min_turn_radius=radius,
         max_load_factor=n_max,
+        limit_load_factor=n_limit,
+        design_altitude=altitude,
         has_rudder=_flag(table, name, "has_rudder"),
-        start_engine=_flag(table, name, "start_engine"),
-        aileron_property=_text(table, name, "aileron_property"),
-        rudder_property=_text(table, name, "rudder_property"),
         sources=tuple(sources),
+        folder=folder,
     )
 
 

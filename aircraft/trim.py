@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import jsbsim
 import numpy as np
 
+from aircraft.jsbsim_load import run_ic
 from aircraft.jsbsim_log import captured_log
 from aircraft.models import FT, LBF, get_spec, load_fdm
 from aircraft.spec import AircraftSpec
@@ -92,7 +93,6 @@ class TrimResult:
     rudder: float
     elevator_rad: float
     thrust: float
-    propeller_rpm: float
     density: float
     residuals: dict[str, float]
 
@@ -116,6 +116,7 @@ def _set_ic(
     fdm: jsbsim.FGFDMExec, airspeed: float, altitude: float, psi_deg: float,
     latitude: float, longitude: float,
 ) -> None:
+    fdm["ic/vw-mag-fps"] = 0.0  # the trim is in still air (start_in_wind moves it into wind)
     fdm["ic/terrain-elevation-ft"] = 0.0
     fdm["ic/lat-geod-deg"] = latitude
     fdm["ic/long-gc-deg"] = longitude
@@ -134,12 +135,12 @@ def _start_engines(fdm: jsbsim.FGFDMExec, throttle: float) -> None:
     """Engines running at ``throttle``, propellers near their steady rpm (see step 1)."""
     fdm["fcs/throttle-cmd-norm"] = throttle
     fdm["propulsion/set-running"] = -1
-    fdm.run_ic()
+    run_ic(fdm)
     fdm["forces/hold-down"] = 1.0
     for _ in range(_SPINUP_STEPS):
         fdm.run()
     fdm["forces/hold-down"] = 0.0
-    fdm.run_ic()
+    run_ic(fdm)
 
 
 def _fgtrim_longitudinal(fdm: jsbsim.FGFDMExec) -> str | None:
@@ -186,7 +187,7 @@ def _lateral_newton(fdm: jsbsim.FGFDMExec, spec: AircraftSpec) -> str | None:
         # as in FGTrim: run_ic alone (dt = 0) would leave the surfaces where they were
         fdm.set_trim_status(True)
         try:
-            fdm.run_ic()
+            run_ic(fdm)
         finally:
             fdm.set_trim_status(False)
         return np.array([
@@ -275,13 +276,30 @@ def trim_fdm(
         aileron=fdm["fcs/aileron-cmd-norm"],
         rudder=fdm["fcs/rudder-cmd-norm"],
         elevator_rad=fdm["fcs/elevator-pos-rad"],
-        thrust=fdm["propulsion/engine[0]/thrust-lbs"] * LBF,
-        propeller_rpm=fdm["propulsion/engine[0]/propeller-rpm"],
+        thrust=sum(fdm[f"propulsion/engine[{i}]/thrust-lbs"]
+                   for i in range(fdm.get_propulsion().get_num_engines())) * LBF,
         density=fdm["atmosphere/rho-slugs_ft3"] * 515.378818,
         residuals=res,
     )
     _check_limits(where, spec, result, hint)
     return result
+
+
+def start_in_wind(fdm: jsbsim.FGFDMExec, wind: tuple[float, float]) -> None:
+    """Move a trimmed ``fdm`` into a steady uniform ``wind`` (m/s towards east, north)
+    without disturbing it: the state relative to the air -- airspeed, alpha, beta, rates,
+    so every force -- stays the trim's (a steady uniform wind changes no force), and the
+    velocity over the ground gains the wind. JSBSim's own initial-condition wind does this
+    when the ground velocity is given with it; setting the airspeed with a wind present
+    does not (it mixes up the two frames), so the ground velocity is set explicitly."""
+    we, wn = float(wind[0]), float(wind[1])
+    vn, ve, vd = (fdm[f"velocities/v-{k}-fps"] for k in ("north", "east", "down"))
+    fdm["ic/vw-mag-fps"] = math.hypot(we, wn) / FT
+    fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(we, wn))  # the way it blows, from north
+    fdm["ic/vn-fps"] = vn + wn / FT
+    fdm["ic/ve-fps"] = ve + we / FT
+    fdm["ic/vd-fps"] = vd
+    run_ic(fdm)
 
 
 def _hint(spec: AircraftSpec, airspeed: float, fdm: jsbsim.FGFDMExec) -> str:

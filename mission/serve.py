@@ -171,11 +171,12 @@ register_vehicle("dubins", _dubins)
 
 def _jsbsim(arg: str, cfg: ServeConfig) -> Vehicle:
     from aircraft.jsbsim_vehicle import JSBSimVehicle
-    from aircraft.models import available_models
+    from aircraft.models import get_spec
 
-    if arg not in available_models():
-        raise ValueError(f"--vehicle 'jsbsim:{arg}' names no aircraft model; available: "
-                         + ", ".join(f"jsbsim:{m}" for m in available_models()))
+    try:
+        get_spec(arg)
+    except ValueError as e:
+        raise ValueError(f"--vehicle 'jsbsim:{arg}': {e}") from None
     return JSBSimVehicle(arg, cfg.speed, cfg.height_m, geo=cfg.geo)
 
 

@@ -22,13 +22,17 @@ def check_buildable(scenario: Scenario) -> None:
             + ", ".join(repr(v) for v in AVAILABLE_VEHICLES)
         )
     if a.vehicle_kind == "jsbsim":
-        from aircraft.models import available_models
+        from aircraft.models import get_spec
 
-        if a.vehicle_arg not in available_models():
-            raise ConfigError(
-                f"agents.vehicle = '{a.vehicle}' names no known aircraft model; available: "
-                + ", ".join(f"'jsbsim:{m}'" for m in available_models())
-            )
+        try:
+            get_spec(a.vehicle_arg)
+        except ValueError as e:
+            raise ConfigError(f"agents.vehicle = '{a.vehicle}': {e}") from None
+        from aircraft.jsbsim_vehicle import wind_problem
+
+        problem = wind_problem(a.speed, a.wind)
+        if problem:
+            raise ConfigError(f"agents.wind = {list(a.wind)} {problem}")
 
 
 def make_vehicles(scenario: Scenario) -> list[Vehicle]:
@@ -112,17 +116,19 @@ def fly_vehicle(
                           "'jsbsim:MODEL'")
     spec = None
     if aircraft:
-        from aircraft.models import available_models, get_spec
+        from aircraft.models import get_spec
 
-        if aircraft not in available_models():
-            raise ConfigError(f"--vehicle 'jsbsim:{aircraft}' names no aircraft model; "
-                              "available: " + ", ".join(f"jsbsim:{m}" for m in available_models()))
-        spec = get_spec(aircraft)
+        try:
+            spec = get_spec(aircraft)
+        except ValueError as e:
+            raise ConfigError(f"--vehicle 'jsbsim:{aircraft}': {e}") from None
     if bank_limit_deg is not None:
         bank, sources["bank_limit_deg"] = bank_limit_deg, "--bank-limit"
     elif spec is not None:
         bank = math.degrees(spec.bank_limit)
-        sources["bank_limit_deg"] = f"aircraft/specs.toml [{aircraft}] bank_limit_deg"
+        sources["bank_limit_deg"] = (f"{spec.folder}/ssm-aircraft.toml bank_limit_deg"
+                                     if spec.folder else
+                                     f"aircraft/specs.toml [{aircraft}] bank_limit_deg")
     else:
         bank, sources["bank_limit_deg"] = DEFAULT_BANK_LIMIT_DEG, "default for a fixed wing"
     if not 0.0 < bank < 90.0:
@@ -139,7 +145,11 @@ def fly_vehicle(
                           f"not allowed; allowed: slower than the airspeed {speed:g} m/s")
 
     if kind == "jsbsim":
-        from aircraft.jsbsim_vehicle import JSBSimVehicle
+        from aircraft.jsbsim_vehicle import JSBSimVehicle, wind_problem
+
+        problem = wind_problem(speed, wind)
+        if problem:
+            raise ConfigError(f"wind {wind[0]:g},{wind[1]:g} ({sources['wind_mps']}) {problem}")
 
         for given, option in ((turn_radius, "--r-c"), (roll_tau_s, "--roll-tau")):
             if given is not None:

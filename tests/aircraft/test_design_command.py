@@ -87,7 +87,9 @@ def test_list_names_every_model_with_its_envelope(capsys: pytest.CaptureFixture[
 
     args = _parse("aircraft", "list")
     assert run_aircraft is not args.func and args.func(args) == 0
-    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[1:]}
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1].startswith("search path SSM_AIRCRAFT_PATH: ")
+    rows = {line.split()[0]: line.split() for line in lines[1:-1]}
     assert sorted(rows) == sorted(available_models())
     for name, cols in rows.items():
         s = get_spec(name)

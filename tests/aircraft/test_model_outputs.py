@@ -48,13 +48,19 @@ def test_a_model_without_alpha_limits_gets_them_from_its_lift_curve() -> None:
     stall angle (16.04 deg), the same derivation finds the peak at 16 deg."""
     import math
 
-    from aircraft.models import lift_curve_limits
+    from aircraft.jsbsim_load import lift_curve
 
     root = Path(jsbsim.get_default_root_dir())
     c172p = open_model(root, "c172p")
     assert math.degrees(c172p["aero/alpha-max-rad"]) == pytest.approx(16.04, abs=0.01)  # its own
-    lo, hi = lift_curve_limits(str(root), "c172p")
+    curve = lift_curve(str(root), "c172p")
+    hi = curve.alpha_max
     assert math.degrees(hi) == pytest.approx(16.04, abs=0.5)
+    # its C_L max, the number an aircraft folder's stall speed rests on, is specs.toml's
+    from aircraft.models import get_spec
+
+    assert curve.cl_max(c172p["aero/alpha-max-rad"]) == pytest.approx(get_spec("c172p").cl_max,
+                                                                       rel=2e-3)
     for name, stall in (("J3Cub", 15.0), ("c182", 16.0), ("pa28", 18.0)):
         fdm = open_model(root, name)
         hi = math.degrees(fdm["aero/alpha-max-rad"])

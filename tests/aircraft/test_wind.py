@@ -43,6 +43,9 @@ def test_turbulence_is_seeded_and_disturbs_within_bounds():
     c = fly(turbulence="moderate", seed=4)
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, c)
+    # seeds 0 and 1 (agents 0 and 1 of a seed-0 scenario) were one stream in JSBSim's LCG
+    assert not np.array_equal(fly(turbulence="moderate", seed=0, seconds=10.0),
+                              fly(turbulence="moderate", seed=1, seconds=10.0))
     late = slice(50, None)
     rms = [math.sqrt(np.mean(t[late, 1] ** 2)) for t in (calm, a)]
     assert rms[1] > rms[0]
@@ -65,3 +68,72 @@ def test_wind_on_a_vehicle_that_cannot_fly_it_is_a_one_line_error(tmp_path, caps
     assert "agents.wind = [3.0] is not allowed" in capsys.readouterr().err
     with pytest.raises(ValueError, match="turbulence = 'stormy' is not allowed"):
         JSBSimVehicle("aerosonde", 25.0, turbulence="stormy")
+
+
+# --- issue 44, item 3: trimmed and started in the wind; 0.6 V from any direction ----------
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0, 225.0])
+def test_the_aircraft_starts_trimmed_in_the_wind_with_no_gust(direction_deg):
+    """Trimmed in still air and switched into the wind, the aircraft met a step gust of the
+    whole wind at t = 0 (a 16 m/s headwind faulted the Aerosonde at 0.02 s). Now its
+    air-relative state is the trim's: airspeed and angle of attack unchanged, no
+    accelerations, and the velocity over the ground is the air velocity plus the wind,
+    along the course asked for (the nose crabbed by asin(w_perp / V))."""
+    from aircraft.trim import accelerations
+
+    d = math.radians(direction_deg)
+    wind = (15.0 * math.cos(d), 15.0 * math.sin(d))  # 0.6 V
+    v = JSBSimVehicle("aerosonde", 25.0, 100.0, wind=wind)
+    course = math.radians(30.0)
+    st = v.reset(0.0, 0.0, course)
+    fdm = v.fdm
+    assert v.airspeed == pytest.approx(25.0, abs=1e-6)
+    assert fdm["aero/alpha-rad"] == pytest.approx(v.trim.alpha, abs=1e-9)
+    assert max(abs(a) for a in accelerations(fdm).values()) < 0.02
+    # independent: the ground velocity from the nose direction, the airspeed and the wind
+    nose = math.radians(90.0 - fdm["attitude/psi-deg"])
+    w_perp = -wind[0] * math.sin(course) + wind[1] * math.cos(course)
+    assert nose == pytest.approx(course - math.asin(w_perp / 25.0), abs=1e-6)
+    ground = (25.0 * math.cos(nose) + wind[0], 25.0 * math.sin(nose) + wind[1])
+    assert st.heading == pytest.approx(course, abs=1e-3)
+    assert st.speed == pytest.approx(math.hypot(*ground), abs=0.01)  # beta, gamma ~ 0
+    st = v.advance(3.0)
+    assert v.airspeed == pytest.approx(25.0, abs=0.1)  # nothing to take up
+    assert st.heading == pytest.approx(course, abs=0.01)
+
+
+@pytest.mark.parametrize("model, speed", [("aerosonde", 25.0), ("skywalker_x8", 18.0)])
+def test_a_chapter4_mission_completes_in_0_6_v_wind_from_any_direction_in_turbulence(
+        tmp_path, model, speed):
+    """The target of issue 44: steady wind of 0.6 V from eight directions, moderate
+    turbulence, the scaled case study of examples/chapter4_aerosonde.toml for 300 s."""
+    from ssm.build import make_vehicles
+    from ssm.scenario import load_scenario
+    from ssm.simulation import run_mission
+
+    for k in range(8):
+        d = k * math.pi / 4
+        wind = [0.6 * speed * math.cos(d), 0.6 * speed * math.sin(d)]
+        s = load_scenario(ROOT / "examples" / "chapter4_aerosonde.toml", {
+            "agents.vehicle": f"jsbsim:{model}", "agents.speed": speed, "agents.wind": wind,
+            "agents.turbulence": "moderate", "time.duration": 300.0, "seed": k,
+            "arena.cell_size": 20.0 * speed / 25.0, "arena.length": 500.0 * speed / 25.0,
+            "arena.width": 500.0 * speed / 25.0})
+        result = run_mission(s, vehicles=make_vehicles(s))
+        assert result.summary["status"] == "completed", (k, result.summary["error"])
+
+
+def test_a_wind_stronger_than_0_6_v_is_refused_before_anything_runs(tmp_path, capsys):
+    text = (ROOT / "examples" / "chapter4_aerosonde.toml").read_text()
+    p = tmp_path / "w.toml"
+    p.write_text(text.replace('vehicle = "jsbsim:aerosonde"',
+                              'vehicle = "jsbsim:aerosonde"\nwind = [0.0, -15.5]'))
+    assert main(["check", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "agents.wind = [0.0, -15.5] (15.5 m/s) is too strong for " \
+        "an airspeed of 25 m/s; allowed: at most 0.6 of the airspeed, 15 m/s" in err
+    assert main(["run", str(p), "--out", str(tmp_path / "run"), "--quiet"]) == 2
+    assert not (tmp_path / "run").exists()
+    with pytest.raises(ValueError, match=r"wind = \[16.0, 0.0\] \(16 m/s\) is too strong"):
+        JSBSimVehicle("aerosonde", 25.0, wind=(16.0, 0.0))

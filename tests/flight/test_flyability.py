@@ -215,7 +215,7 @@ def test_bad_vehicles_and_limits_are_refused_with_one_line(tmp_path):
     with pytest.raises(SystemExit):
         fly_args(str(plan), "--r-c", "-5")
     for kw, why in [({"vehicle": "dubins:7"}, "allowed: 'dubins' or 'jsbsim:MODEL'"),
-                    ({"vehicle": "jsbsim:nope"}, "names no aircraft model; available"),
+                    ({"vehicle": "jsbsim:nope"}, "unknown aircraft model 'nope'; available"),
                     ({"bank_limit_deg": 95.0}, r"allowed: \(0, 90\) deg")]:
         with pytest.raises(ConfigError, match=why):
             fly_vehicle(None, 20.0, **kw)

@@ -251,7 +251,7 @@ def test_serve_bad_input_is_one_line():
     for extra, pattern in (
         (["--connect", "udpout:127.0.0.1"], "bad MAVLink connection string"),
         (["--origin", "95,0,0"], "arena origin lat must be in [-90, 90]"),
-        (["--vehicle", "jsbsim:x8"], "'jsbsim:x8' names no aircraft model; available:"),
+        (["--vehicle", "jsbsim:x8"], "'jsbsim:x8': unknown aircraft model 'x8'; available:"),
         (["--start", "1,2"], "--start = '1,2' is not allowed"),
     ):
         r = subprocess.run(
