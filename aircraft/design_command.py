@@ -146,13 +146,21 @@ def run_aircraft(args) -> int:
     g = rep.gains
     lines.append(
         f"gains: roll kp {g.roll_kp:.3f} ki {g.roll_ki:.3f} kd {g.roll_kd:.3f}; yaw kr {g.yaw_kr:.3f}; "
-        f"pitch kp {g.pitch_kp:.3f} kd {g.pitch_kd:.3f}; alt kp {g.alt_kp:.4f} ki {g.alt_ki:.4f}; "
-        f"speed kp {g.speed_kp:.4f} ki {g.speed_ki:.4f} ({rep.iterations} bandwidth reductions)"
+        f"pitch kp {g.pitch_kp:.3f} kd {g.pitch_kd:.3f}; TECS k_h {g.tecs_kh:.4f} k_V "
+        f"{g.tecs_kv:.4f}, throttle/E {g.energy_kt:.3f} (kp {g.energy_kp:g} ki "
+        f"{g.energy_ki:.3f}), pitch/L kp {g.dist_kp:g} ki {g.dist_ki:.3f}; speed band "
+        f"{g.speed_min:.1f}-{g.speed_max:.1f} m/s, climb <= {math.degrees(g.gamma_max):.1f} deg "
+        f"({rep.iterations} bandwidth reductions)"
     )
+    lines.append("targets:")
+    for t in rep.targets:
+        lines.append(f"  {t.name:<52} {t.value:9.3g}  required {t.required:<28} "
+                     + ("met" if t.met else f"NOT MET: {t.why}" if t.why else "NOT MET"))
     lines.extend(f"note: {n}" for n in rep.notes)
     print("\n".join(lines))
     if args.json is not None:
         doc = {
+            "targets": [asdict(t) for t in rep.targets],
             "model": args.model, "trim": {k: v for k, v in asdict(trim).items()},
             "linear_model": linear_model_doc(lm),
             "modes": {k: {"re": m.eigenvalue.real, "im": m.eigenvalue.imag, "wn": m.wn, "zeta": m.zeta}
@@ -209,10 +217,15 @@ def info_aircraft(args) -> int:
                          "margins missed on " + ", ".join(failed))
         + " (`ssm aircraft design` for the details)",
     ]
+    lines.append("targets:")
+    for t in rep.targets:
+        lines.append(f"  {t.name:<52} {t.value:9.3g}  required {t.required:<28} "
+                     + ("met" if t.met else f"NOT MET: {t.why}" if t.why else "NOT MET"))
     lines.extend(f"note: {n}" for n in rep.notes)
     print("\n".join(lines))
     if args.json is not None:
-        doc = {"model": args.model, "spec": asdict(spec), "trim": asdict(trim),
+        doc = {
+            "targets": [asdict(t) for t in rep.targets],"model": args.model, "spec": asdict(spec), "trim": asdict(trim),
                "lowest_trim_speed_mps": lowest, "flyability": fly,
                "modes": {k: {"wn": m.wn, "zeta": m.zeta} for k, m in rep.modes.items()},
                "margins_met": not failed}

@@ -24,6 +24,7 @@ trimmed raises :class:`aircraft.trim.TrimError` (also a VehicleFault, kind
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -59,6 +60,17 @@ def wind_problem(speed: float, wind: tuple[float, float]) -> str | None:
     return (f"({w:.3g} m/s) is too strong for an airspeed of {speed:g} m/s; allowed: at most "
             f"{MAX_WIND_FRACTION:g} of the airspeed, {MAX_WIND_FRACTION * speed:.3g} m/s (the "
             "upwind ground speed 0.4 V, the downwind turn 2.6 times as wide)")
+
+
+def guidance_params(spec, speed: float, l1_damping: float = 0.75) -> L1Params:
+    """The aircraft's default L1 guidance at ``speed``: L1 distance 2 r_min (period
+    pi 2 r_min / (zeta V)), acceptance radius r_min, loiter radius 2 r_min, bank limit the
+    spec's, r_min the level turn at the bank limit. A Dubins model of the aircraft
+    (``ssm fly --vehicle dubins``) flies the same guidance."""
+    r_min = spec.turn_radius(speed)
+    return L1Params(period=math.pi * 2.0 * r_min / (l1_damping * speed), damping=l1_damping,
+                    bank_limit=spec.bank_limit, acceptance_radius=r_min,
+                    loiter_radius=2.0 * r_min)
 
 
 BANK_MARGIN = math.radians(20.0)  # transient bank overshoot tolerated beyond the limit
@@ -132,15 +144,14 @@ class JSBSimVehicle:
         self._trim(0.0, 0.0, 0.0)
         self.design = designed_autopilot(model, self.speed, self.altitude)
         self.autopilot = Autopilot(self.design.gains, 1.0 / self.rate_hz)
-        bank = self.spec.bank_limit
-        r_min = self.spec.turn_radius(self.speed)  # the level turn at the bank limit
-        self.min_turn_radius = r_min
-        if l1_period is None:
-            l1_period = math.pi * 2.0 * r_min / (l1_damping * self.speed)
-        self.params = L1Params(
-            period=l1_period, damping=l1_damping, bank_limit=bank,
-            acceptance_radius=r_min if acceptance_radius is None else acceptance_radius,
-            loiter_radius=2.0 * r_min if loiter_radius is None else loiter_radius,
+        self.min_turn_radius = self.spec.turn_radius(self.speed)  # level turn at the limit
+        default = guidance_params(self.spec, self.speed, l1_damping)
+        self.params = replace(
+            default,
+            period=default.period if l1_period is None else l1_period,
+            acceptance_radius=(default.acceptance_radius if acceptance_radius is None
+                               else acceptance_radius),
+            loiter_radius=default.loiter_radius if loiter_radius is None else loiter_radius,
         )
         self.guidance = L1Guidance(self.params)
         self._path_guidance = None  # the path guidance while hold() flies another
@@ -182,7 +193,13 @@ class JSBSimVehicle:
         pm = self.fdm.get_property_manager()
         names = {
             "lat": "position/lat-geod-rad", "lon": "position/long-gc-rad",
-            "h": "position/h-agl-ft", "ve": "velocities/v-east-fps", "vn": "velocities/v-north-fps",
+            "h": "position/h-agl-ft", "hdot": "velocities/h-dot-fps",
+            "udot": "accelerations/udot-ft_sec2", "wdot": "accelerations/wdot-ft_sec2",
+            "vdot": "accelerations/vdot-ft_sec2",
+            "u": "velocities/u-fps", "v": "velocities/v-fps", "w": "velocities/w-fps",
+            "ua": "velocities/u-aero-fps", "va": "velocities/v-aero-fps",
+            "wa": "velocities/w-aero-fps",
+            "ve": "velocities/v-east-fps", "vn": "velocities/v-north-fps",
             "vt": "velocities/vt-fps", "phi": "attitude/phi-rad", "theta": "attitude/theta-rad",
             "p": "velocities/p-rad_sec", "q": "velocities/q-rad_sec", "r": "velocities/r-rad_sec",
             "alpha": "aero/alpha-rad", "alpha_max": "aero/alpha-max-rad", "nz": "accelerations/Nz",
@@ -259,6 +276,11 @@ class JSBSimVehicle:
         # and costs about as much as the JSBSim step itself, so every lookup counts
         get_lat, get_lon = n["lat"].get_double_value, n["lon"].get_double_value
         get_h, get_vt = n["h"].get_double_value, n["vt"].get_double_value
+        get_hdot = n["hdot"].get_double_value
+        get_udot, get_wdot = n["udot"].get_double_value, n["wdot"].get_double_value
+        get_u, get_v, get_w = (n[k].get_double_value for k in ("u", "v", "w"))
+        get_ua, get_va, get_wa = (n[k].get_double_value for k in ("ua", "va", "wa"))
+        get_vd = n["vdot"].get_double_value
         get_ve, get_vn = n["ve"].get_double_value, n["vn"].get_double_value
         get_phi, get_theta = n["phi"].get_double_value, n["theta"].get_double_value
         get_p, get_q, get_r = (n[k].get_double_value for k in ("p", "q", "r"))
@@ -287,7 +309,17 @@ class JSBSimVehicle:
                     phi_c = -cmd.bank
                     self.last_command = cmd
                 theta = get_theta()
-                el, thr, ail, rud = ap_step(phi, theta, get_p(), get_q(), get_r(), h, vt,
+                p, q, r = get_p(), get_q(), get_r()
+                u, v, w = get_u(), get_v(), get_w()
+                # the inertial acceleration along the air velocity: JSBSim's udot, vdot,
+                # wdot are body-frame derivatives, so the frame's rotation is added (without
+                # it a turn in wind reads as +-0.6 g of false speed changes), and projected
+                # on the air velocity itself (on a fixed axis, a turn's centripetal
+                # acceleration leaks in with the angle of attack)
+                ua, va, wa = get_ua(), get_va(), get_wa()
+                vdot = ((get_udot() + q * w - r * v) * ua + (get_vd() + r * u - p * w) * va
+                        + (get_wdot() + p * v - q * u) * wa) * FT / (vt / FT if vt > 1.0 else 1.0)
+                el, thr, ail, rud = ap_step(phi, theta, p, q, r, h, get_hdot() * FT, vt, vdot,
                                             phi_c, h_c, v_c)
                 set_el(el)
                 set_thr(thr)

@@ -1,5 +1,6 @@
 """JSBSim in the loop (issue 8): raw JSBSim stepping vs one aircraft flown by the
-autopilot and L1 guidance at 120 Hz, side by side in one run. `make bench` runs it.
+autopilot and L1 guidance at 120 Hz, side by side in one run, in CPU time (a loaded machine
+slows both alike). `make bench` runs it.
 
 For each model: trim at cruise, then alternately (so that machine load hits both alike)
   raw:  ``fdm.run()`` for SIM_SECONDS at 120 Hz, controls fixed at the trim;
@@ -25,10 +26,10 @@ TARGET_RT, TARGET_SHARE = 250.0, 0.35
 
 
 def _raw_seconds(fdm, steps: int) -> float:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(steps):
         fdm.run()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def main() -> int:
@@ -53,9 +54,9 @@ def main() -> int:
             raw_t.append(_raw_seconds(v.fdm, steps))
             v.reset(0.0, 0.0, 0.0)
             v.follow(WaypointPath(square, v.speed))
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             v.advance(SIM_SECONDS)
-            loop_t.append(time.perf_counter() - t0)
+            loop_t.append(time.process_time() - t0)
         raw, loop = statistics.median(raw_t), statistics.median(loop_t)
         rt_raw, rt_loop = SIM_SECONDS / raw, SIM_SECONDS / loop
         share = raw / loop

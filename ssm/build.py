@@ -198,9 +198,20 @@ def fly_vehicle(
     if not (math.isfinite(r_c) and r_c > 0):
         raise ConfigError(f"--r-c = {r_c!r} is not allowed; allowed: a radius > 0 m")
 
+    guidance = {}
+    if spec is not None and turn_radius is None:
+        # a Dubins model of an aircraft flies the aircraft's own guidance (L1 distance,
+        # acceptance and loiter radii), only its turns are the simpler model's
+        from aircraft.jsbsim_vehicle import guidance_params
+
+        p = guidance_params(spec, speed)
+        guidance = {"l1_period": p.period, "acceptance_radius": p.acceptance_radius,
+                    "loiter_radius": p.loiter_radius}
+        sources["guidance"] = f"jsbsim:{aircraft}'s L1 guidance"
+
     def make_dubins(agent: int = 0):
         return DubinsVehicle(speed, r_c, wind=wind, roll_time_constant=tau or None,
-                             roll_rate_limit=math.radians(ROLL_RATE_LIMIT_DEG_S))
+                             roll_rate_limit=math.radians(ROLL_RATE_LIMIT_DEG_S), **guidance)
 
     probe = make_dubins()
     return FlyVehicle(label, speed, r_c, bank, make_dubins, sources,

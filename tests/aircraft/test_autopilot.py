@@ -98,3 +98,26 @@ def test_margins_are_independent_of_design_search() -> None:
     pm = min(180.0 + ph[k] if ph[k] <= 0 else ph[k] - 180.0 for k in crossings)
     assert pm == pytest.approx(rep.margins["aileron"].pm_deg, abs=1.0)
     assert loop_margins(lm, rep.gains)["aileron"] == rep.margins["aileron"]
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_the_report_states_every_target_and_the_dutch_roll_is_damped_or_explained(name):
+    """Issue 44: the yaw damper is designed on the whole closed loop (roll loop closed), so
+    it is no longer set to 0 silently; the Dutch roll damping is at least 0.4 or the report
+    says exactly why not; every margin is a stated target."""
+    from aircraft.autopilot import DUTCH_ROLL_ZETA_MIN, closed_loop_poles, dutch_roll_damping
+
+    lm = _linear(name)
+    rep = design_autopilot(lm, get_spec(name))
+    by_name = {t.name: t for t in rep.targets}
+    for loop in rep.margins:
+        assert by_name[f"{loop} loop gain margin (dB)"].met
+        assert by_name[f"{loop} loop phase margin (deg)"].met
+    dr = by_name["closed-loop Dutch roll damping ratio"]
+    assert dr.value == pytest.approx(dutch_roll_damping(lm, rep.gains))
+    assert dr.met == (dr.value >= DUTCH_ROLL_ZETA_MIN) and (dr.met or dr.why)
+    if get_spec(name).has_rudder:
+        assert rep.gains.yaw_kr > 0.0 and dr.met
+    # independent: the damping ratio of the closed-loop pole itself
+    poles = closed_loop_poles(lm, rep.gains)
+    assert min(abs(-p.real / abs(p) - dr.value) for p in poles if p.imag > 1e-6) < 1e-9

@@ -74,6 +74,8 @@ def test_course_step_90_degrees(vehicle: JSBSimVehicle) -> None:
     assert _settle_time(a[:, 0], err, 5.0) < COURSE_SETTLE[name]
     assert course.max() - 90.0 < COURSE_OVERSHOOT[name]
     assert abs(a[-1, 9]) < 0.05 * vehicle.min_turn_radius  # on the new track
+    # the bank limit holds: at most 2 deg past it (issue 44; it was 3-11 deg)
+    assert np.degrees(np.abs(a[:, 5]).max() - vehicle.spec.bank_limit) <= 2.0
     # height held within 5 m through the turn, airspeed within 10 %
     assert np.abs(a[:, 3] - vehicle.altitude).max() < 5.0
     assert np.abs(a[:, 4] / vehicle.speed - 1).max() < 0.1
@@ -92,7 +94,9 @@ def test_altitude_step_20_m(vehicle: JSBSimVehicle) -> None:
     assert dh.max() - 20.0 < 6.0
     spec = get_spec(vehicle.model)
     assert a[:, 4].min() > 1.2 * spec.stall_speed  # the climb never nears the stall
-    assert abs(a[-1, 4] - vehicle.speed) < 0.05 * vehicle.speed
+    # the energy controller pays for the climb with thrust: the airspeed stays within 5 %
+    # (issue 44; by throttle alone it lost 13-15 %)
+    assert np.abs(a[:, 4] / vehicle.speed - 1.0).max() <= 0.05
 
 
 def _distance_to_polyline(x: np.ndarray, y: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -152,13 +156,23 @@ def test_impossible_speed_is_a_clear_trim_error() -> None:
 
 def test_faults_stall_ground_bank_nan() -> None:
     v = JSBSimVehicle("aerosonde", 25.0, 100.0)
-    # stall: a third of the stall speed demanded (throttle closes) while the altitude
-    # loop may pitch up 40 deg: the angle of attack passes the stall angle
+    # stall protection: a third of the stall speed and a 200 m climb demanded, pitch
+    # allowed up to 40 deg: the speed command is held at the protected minimum and the
+    # elevator flies the speed, so the climb waits for the thrust and nothing stalls
     v.reset(0.0, 0.0, 0.0)
     gains = v.autopilot.g
     v.autopilot.g = replace(gains, theta_limit=math.radians(40))
     v.speed_command = 5.0
     v.altitude_command = v.altitude + 200.0
+    v.record = True
+    v.advance(120.0)
+    a = v.log_array()
+    assert a[:, 4].min() > 0.97 * gains.speed_min > 1.1 * v.spec.stall_speed
+    assert a[-1, 3] > v.altitude + 100.0  # it climbs, on the thrust it has
+    v.record = False
+    # stall: the same with the protection off (speed band down to 1 m/s)
+    v.reset(0.0, 0.0, 0.0)
+    v.autopilot.g = replace(gains, theta_limit=math.radians(40), speed_min=1.0)
     with pytest.raises(VehicleFault, match="stall: angle of attack") as e:
         v.advance(120.0)
     assert e.value.kind == "stall"

@@ -233,3 +233,28 @@ def test_no_such_folder_and_no_model_file(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(ValueError, match=r"has no empty\.xml"):
         get_spec(str(tmp_path / "empty"))
+
+
+@pytest.mark.parametrize("name", list(OWN))
+def test_bank_limit_speed_in_a_climb_and_dutch_roll_on_untuned_aircraft(own, name):
+    """Issue 44's autopilot targets on aircraft nobody tuned: a 90 deg course step stays
+    within 2 deg of the bank limit, a 20 m altitude step costs at most 5 % airspeed, the
+    Dutch roll is damped to 0.4 or the report says why (DHC6: the margins)."""
+    from aircraft.jsbsim_vehicle import JSBSimVehicle
+    from ssm.vehicle import WaypointPath
+
+    s = get_spec(own[name])
+    v = JSBSimVehicle(own[name], s.cruise_speed, s.design_altitude, record=True)
+    v.reset(0.0, 0.0, 0.0)
+    v.follow(WaypointPath(np.array([[0.0, 0.0], [0.0, 100 * v.min_turn_radius]]), v.speed))
+    v.advance(60.0)
+    a = v.log_array()
+    assert math.degrees(np.abs(a[:, 5]).max() - s.bank_limit) <= 2.0
+    v.reset(0.0, 0.0, 0.0)
+    v.altitude_command = v.altitude + 20.0
+    v.advance(60.0)
+    a = v.log_array()
+    assert np.abs(a[:, 4] / v.speed - 1.0).max() <= 0.05
+    assert a[-1, 3] == pytest.approx(v.altitude + 20.0, abs=1.0)
+    dr = {t.name: t for t in v.design.targets}["closed-loop Dutch roll damping ratio"]
+    assert dr.met or "the rudder loop has GM" in dr.why, dr
