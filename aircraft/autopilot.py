@@ -67,6 +67,8 @@ DUTCH_ROLL_ZETA = 0.5  # what the yaw damper is designed for
 DUTCH_ROLL_ZETA_MIN = 0.4  # what the design must reach, or say why not
 THETA_LIMIT = math.radians(15.0)  # pitch command limit about the trim
 ROLL_INTEGRATOR_BAND = math.radians(3.0)  # the roll integrator runs only this near the command
+ROLL_INTEGRATOR_LEAK_S = 0.5  # s: ... and outside that band it decays with this time constant
+BANK_RATE_LIMIT = math.radians(120.0)  # rad/s: how fast the bank command may change
 RATE_HZ = 120.0
 ENERGY_BANDWIDTH_RATIO = 3.0  # energy loops / outer (height, speed) loops
 ACCEL_FILTER_TAU = 0.25  # s, of the first-order low-pass on the measured dV/dt
@@ -522,6 +524,7 @@ class Autopilot:
 
     def reset(self) -> None:
         self.z_phi = 0.0
+        self.phi_c = 0.0  # the rate-limited bank command (the trim is wings level)
         self.z_e = 0.0
         self.z_l = 0.0
         self.a_f = 0.0  # filtered dV/dt (m/s^2); the trim is steady
@@ -541,14 +544,23 @@ class Autopilot:
         g, dt = self.g, self.dt
         lim = g.bank_limit
         phi_c = -lim if phi_c < -lim else (lim if phi_c > lim else phi_c)
+        # bank-rate limit on the command: a reversal at full aileron yaws the aircraft
+        # adversely and the sideslip rolls it past the limit (Aerosonde: 5 deg)
+        step = BANK_RATE_LIMIT * dt
+        prev = self.phi_c
+        phi_c = prev - step if phi_c < prev - step else (prev + step if phi_c > prev + step else phi_c)
+        self.phi_c = phi_c
         # roll (PI on bank, damping by roll rate); the integrator runs only near the
-        # command and unsaturated, so a roll-in at the limit does not wind it up
+        # command and unsaturated, so a roll-in at the limit does not wind it up, and a
+        # reversal does not start with the last turn's aileron
         e_phi = phi_c - phi
         aileron = g.aileron_trim + g.roll_sign * (g.roll_kp * e_phi + g.roll_ki * self.z_phi - g.roll_kd * p)
-        if -1.0 < aileron < 1.0:
-            if -ROLL_INTEGRATOR_BAND < e_phi < ROLL_INTEGRATOR_BAND:
+        if -ROLL_INTEGRATOR_BAND < e_phi < ROLL_INTEGRATOR_BAND:
+            if -1.0 < aileron < 1.0:
                 self.z_phi += e_phi * dt
-        else:
+        else:  # far from the command (a new turn): what held the last one bleeds away
+            self.z_phi -= self.z_phi * dt / ROLL_INTEGRATOR_LEAK_S
+        if not -1.0 < aileron < 1.0:
             aileron = 1.0 if aileron > 0.0 else -1.0
         # yaw damper on the yaw rate beyond a coordinated turn's (so it neither fights a
         # turn entry nor a steady turn), washed out: x_w follows it with yaw_washout
