@@ -152,10 +152,7 @@ def run_aircraft(args) -> int:
         f"{g.speed_min:.1f}-{g.speed_max:.1f} m/s, climb <= {math.degrees(g.gamma_max):.1f} deg "
         f"({rep.iterations} bandwidth reductions)"
     )
-    lines.append("targets:")
-    for t in rep.targets:
-        lines.append(f"  {t.name:<52} {t.value:9.3g}  required {t.required:<28} "
-                     + ("met" if t.met else f"NOT MET: {t.why}" if t.why else "NOT MET"))
+    lines += ["targets:", *target_lines(rep.targets)]
     lines.extend(f"note: {n}" for n in rep.notes)
     print("\n".join(lines))
     if args.json is not None:
@@ -215,22 +212,26 @@ def info_aircraft(args) -> int:
             f"{m.name} wn {m.wn:.3g} zeta {m.zeta:.2f}" for m in rep.modes.values()),
         "autopilot: " + ("every loop meets its gain and phase margins" if not failed else
                          "margins missed on " + ", ".join(failed))
-        + " (`ssm aircraft design` for the details)",
+        + (f"; all {len(rep.targets)} design targets met" if all(t.met for t in rep.targets)
+           else "; targets not met:") + " (`ssm aircraft design` for the details)",
+        *target_lines([t for t in rep.targets if not t.met]),
     ]
-    lines.append("targets:")
-    for t in rep.targets:
-        lines.append(f"  {t.name:<52} {t.value:9.3g}  required {t.required:<28} "
-                     + ("met" if t.met else f"NOT MET: {t.why}" if t.why else "NOT MET"))
     lines.extend(f"note: {n}" for n in rep.notes)
     print("\n".join(lines))
     if args.json is not None:
-        doc = {
-            "targets": [asdict(t) for t in rep.targets],"model": args.model, "spec": asdict(spec), "trim": asdict(trim),
+        doc = {"model": args.model, "spec": asdict(spec), "trim": asdict(trim),
                "lowest_trim_speed_mps": lowest, "flyability": fly,
                "modes": {k: {"wn": m.wn, "zeta": m.zeta} for k, m in rep.modes.items()},
-               "margins_met": not failed}
+               "margins_met": not failed, "targets": [asdict(t) for t in rep.targets]}
         _write_json(args.json, doc)
     return 0 if not failed else 1
+
+
+def target_lines(targets) -> list[str]:
+    """One line per design target: its value, what is required, met or why not."""
+    return [f"  {t.name:<52} {t.value:9.3g}  required {t.required:<28} "
+            + ("met" if t.met else f"NOT MET: {t.why}" if t.why else "NOT MET")
+            for t in targets]
 
 
 def _write_json(path: Path, doc: dict) -> None:
