@@ -12,7 +12,7 @@ import math
 from dataclasses import asdict
 from pathlib import Path
 
-from ssm.validation import ConfigError, positive_float_arg
+from ssm.validation import ConfigError, output_file, positive_float_arg
 
 
 def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
@@ -106,6 +106,8 @@ def _designed(args):
     from aircraft.models import get_spec
     from aircraft.trim import TrimError, trim_model
 
+    if args.json is not None:  # before the design: bad output is bad input, found at once
+        output_file(args.json, "--json")
     try:
         spec = get_spec(args.model)
     except ValueError as e:

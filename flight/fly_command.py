@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from ssm.validation import ConfigError, positive_float_arg
+from ssm.validation import ConfigError, output_folder, positive_float_arg
 
 EXIT_NOT_FLYABLE = 3
 
@@ -113,17 +113,17 @@ def run_fly(args) -> int:
         if show:
             print(f"\rflying {vehicle.label}: {t:7.1f} of {end:.1f} s", end="", file=sys.stderr)
 
-    report = assess(inp, vehicle, tol, th, progress)
-    if show:
-        print(file=sys.stderr)
     if args.out is not None:
         out = args.out
     elif inp.kind == "run":
         out = inp.path / "flyability"
     else:
         out = inp.path.with_name(inp.path.stem + "_flyability")
+    output_folder(out, "--out")  # before the flight, so nothing computed is lost to it
+    report = assess(inp, vehicle, tol, th, progress)
+    if show:
+        print(file=sys.stderr)
     try:
-        out.mkdir(parents=True, exist_ok=True)
         (out / "flyability.json").write_text(json.dumps(public(report), indent=2) + "\n")
     except OSError as exc:
         raise ConfigError(f"--out '{out}' cannot be written ({exc.strerror}); allowed: a "

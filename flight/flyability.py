@@ -30,7 +30,7 @@ from flight.flyability_metrics import Tolerances, agent_metrics, default_reach
 from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_predicted, fly_windows
 from flight.verdict import Thresholds, Verdict, judge_agent
 from ssm.grid import Grid
-from ssm.validation import ConfigError
+from ssm.validation import ConfigError, read_text_file
 from ssm.vehicle import VehicleFault, WaypointPath
 
 # Thesis chapter 4 defaults (section 4.5.1), used for plan files that give no arena:
@@ -157,8 +157,8 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
 
 def _load_plan(path: Path, expected: str) -> FlyInput:
     try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError):
+        data = json.loads(read_text_file(path, "a plan JSON file"))
+    except json.JSONDecodeError:
         raise ConfigError(f"'{path}' is not JSON; {expected}") from None
     if not isinstance(data, dict) or "paths" not in data or "speed" not in data:
         raise ConfigError(f"'{path}' has no 'speed' and 'paths'; {expected}")

@@ -176,7 +176,9 @@ def export(args: argparse.Namespace, notes: list[str] | None = None) -> Path:
         chosen = plans_of(plans, args.agent)
     agent_plans = [np.asarray(p["paths"][args.agent], dtype=float) for p in chosen]
     route = agent_plans[0] if len(chosen) == 1 else flown_route(chosen, args.agent, speed)
-    out = args.out or _default_out(src, args)
+    from ssm.validation import output_file
+
+    out = output_file(args.out or _default_out(src, args), "--out")
     problems = route_problems(args, scenario, route, speed, meta.get("arena"))
     notes.extend(f"warning: {why}" for why in problems)
     if problems and args.strict:
@@ -312,7 +314,13 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
         if not events.is_file():
             raise ExportError(f"{src}: not a run folder (no events.jsonl)")
         plans = []
-        for n, line in enumerate(events.read_text(encoding="utf-8").splitlines(), 1):
+        from ssm.validation import ConfigError, read_text_file
+
+        try:
+            text = read_text_file(events, "the events.jsonl a run writes")
+        except ConfigError as e:
+            raise ExportError(str(e)) from None
+        for n, line in enumerate(text.splitlines(), 1):
             if not line.strip():
                 continue
             try:
@@ -331,18 +339,26 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
         if sc is not None:
             meta.update(scenario=sc, speed=sc.agents.speed, arena=(sc.arena.length, sc.arena.width))
     elif src.is_file():
+        from ssm.validation import ConfigError, read_text_file
+
         try:
-            doc = json.loads(src.read_text(encoding="utf-8"))
+            doc = json.loads(read_text_file(src, "a plan JSON file or a run folder"))
+        except ConfigError as e:
+            raise ExportError(str(e)) from None
         except json.JSONDecodeError as e:
             raise ExportError(f"{src}: not a plan JSON file ({e.msg})") from None
         if not isinstance(doc, dict) or "paths" not in doc:
             raise ExportError(f"{src}: a plan file is a JSON object with 'paths'")
         plans = [_check_plan({"t": doc.get("t", 0.0), "paths": doc["paths"]}, str(src))]
         if "speed" in doc:
-            meta["speed"] = float(doc["speed"])
+            meta["speed"] = _plan_number(src, "speed", doc["speed"], "a speed > 0 m/s")
         if "arena" in doc:
             a = doc["arena"]
-            meta["arena"] = (float(a["length"]), float(a["width"]))
+            if not isinstance(a, dict) or not {"length", "width"} <= set(a):
+                raise ExportError(f"{src}: arena = {json.dumps(a)} is not allowed; allowed: "
+                                  '{"length": L, "width": W} in m')
+            meta["arena"] = tuple(_plan_number(src, f"arena.{k}", a[k], "a length > 0 m")
+                                  for k in ("length", "width"))
         if "scenario" in doc:
             meta.update(
                 {k: v for k, v in _scenario_meta(doc["scenario"]).items() if k not in meta}
@@ -350,6 +366,13 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     else:
         raise ExportError(f"{src}: no such run folder or plan file")
     return plans, meta
+
+
+def _plan_number(src: Path, key: str, value: Any, allowed: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and value > 0):
+        raise ExportError(f"{src}: {key} = {json.dumps(value)} is not allowed; allowed: {allowed}")
+    return float(value)
 
 
 def _check_plan(ev: dict[str, Any], where: str) -> dict[str, Any]:

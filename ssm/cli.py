@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from ssm import __version__
-from ssm.validation import ConfigError, positive_int_arg
+from ssm.validation import ConfigError, output_folder, positive_int_arg
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -131,6 +131,11 @@ def _overrides(args) -> dict:
     return out
 
 
+def run_folder_name(scenario) -> str:
+    """The default run folder's name under runs/: scenario, planner and seed."""
+    return f"{scenario.name}-{scenario.planner.name}-seed{scenario.seed}"
+
+
 def cmd_run(args) -> int:
     from ssm.build import flyability_warnings, make_vehicles
     from ssm.scenario import load_scenario
@@ -139,7 +144,7 @@ def cmd_run(args) -> int:
     scenario = load_scenario(args.scenario, _overrides(args))
     vehicles = make_vehicles(scenario)
     _warn(flyability_warnings(scenario))
-    out = args.out or Path("runs") / f"{scenario.name}-{scenario.planner.name}-seed{scenario.seed}"
+    out = output_folder(args.out or Path("runs") / run_folder_name(scenario), "--out")
     progress = not args.quiet and sys.stderr.isatty()
     result = run_mission(scenario, vehicles=vehicles, out_dir=out, progress=progress)
     s = result.summary
@@ -208,7 +213,7 @@ def cmd_sweep(args) -> int:
     from ssm.sweep import run_sweep
 
     exp = load_experiment(args.experiment)
-    out = args.out or Path("results") / exp.name
+    out = output_folder(args.out or Path("results") / exp.name, "--out")
     try:
         outcome = run_sweep(exp, out, cases=args.cases, workers=args.workers,
                             scheduler=args.scheduler, progress=not args.quiet)

@@ -27,6 +27,7 @@ from ssm.validation import (
     describe,
     integer,
     load_toml,
+    name_string,
     read_table,
     string,
 )
@@ -190,7 +191,7 @@ def _seed_words(cell: dict[str, Any], index: int) -> tuple[int, ...]:
 # ------------------------------------------------------------------------------ loading
 
 _TOP = {
-    "name": Field(string, help="name the experiment (used for the results folder)"),
+    "name": Field(name_string, help="name the experiment (used for the results folder)"),
     "title": Field(string, ""),
     "scenario": Field(string, help="give the base scenario file, relative to this file"),
     "seed": Field(integer(0, 2**63 - 1), 0),
@@ -349,7 +350,7 @@ def _label(flat: dict[str, Any]) -> str:
 
 
 _FIGURE = {
-    "name": Field(string, help="name the figure (its PNG file name)"),
+    "name": Field(name_string, help="name the figure (its PNG file name)"),
     "metric": Field(_metric, "average_reward"),
     "x": Field(string, help="name the axis on the x axis"),
     "series": Field(string, "planner"),
@@ -358,7 +359,7 @@ _FIGURE = {
     "title": Field(string, ""),
 }
 _TABLE = {
-    "name": Field(string, help="name the table"),
+    "name": Field(name_string, help="name the table"),
     "metric": Field(_metric, "planning_time_s.mean"),
     "rows": Field(string, "planner"),
     "columns": Field(string, help="name the axis whose values are the columns"),

@@ -21,6 +21,7 @@ from ssm.validation import (
     describe,
     integer,
     load_toml,
+    name_string,
     number,
     point_list,
     read_table,
@@ -168,7 +169,7 @@ _POSITIVE = number(0.0, lo_open=True)
 _PROB = number(0.0, 1.0)
 
 _TOP = {
-    "name": Field(string, "scenario"),
+    "name": Field(name_string, "scenario"),
     "seed": Field(integer(0, 2**63 - 1), 0),
     "arena": Field(lambda k, v: v, help="add an [arena] table with length, width, cell_size"),
     "time": Field(lambda k, v: v, {}),

@@ -7,6 +7,8 @@ and what is allowed (DESIGN.md "Conventions"). Scenario and experiment files sha
 from __future__ import annotations
 
 import math
+import re
+import tempfile
 import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -128,6 +130,18 @@ def string(key: str, value: Any) -> str:
     return value
 
 
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+
+
+def name_string(key: str, value: Any) -> str:
+    """A name that becomes a file or folder name: letters, digits, '.', '_' and '-', not
+    starting with '.' (so it cannot climb out of the folder it is written in)."""
+    allowed = "a name of letters, digits, '.', '_' and '-' (at most 100, not starting with '.')"
+    if not isinstance(value, str) or not _NAME.match(value):
+        raise fail(key, value, allowed)
+    return value
+
+
 def point_list(key: str, value: Any) -> tuple[tuple[float, float], ...]:
     """An array of [x, y] pairs of finite numbers (metres)."""
     allowed = "an array of [x, y] pairs in metres, e.g. [[10.0, 20.0], [50.0, 50.0]]"
@@ -201,16 +215,84 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def load_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; a missing file or a syntax error is a one-line ConfigError."""
+def read_text_file(path: str | Path, expected: str) -> str:
+    """The text of a UTF-8 file the user named; a missing, unreadable, folder or binary
+    file is a one-line ConfigError that says what ``expected`` (e.g. "a TOML file") is."""
     p = Path(path)
     try:
-        with p.open("rb") as f:
-            return tomllib.load(f)
+        return p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"no such file: {p}") from None
+        raise ConfigError(f"no such file: {p}; expected {expected}") from None
     except IsADirectoryError:
-        raise ConfigError(f"{p} is a folder; expected a TOML file") from None
+        raise ConfigError(f"{p} is a folder; expected {expected}") from None
+    except PermissionError:
+        raise ConfigError(f"{p} cannot be read (permission denied); expected {expected} "
+                          "you may read") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p} is not a UTF-8 text file (byte {exc.start} is "
+                          f"0x{exc.object[exc.start]:02x}); expected {expected}") from None
+    except OSError as exc:
+        raise ConfigError(f"{p} cannot be read ({exc.strerror or exc}); expected "
+                          f"{expected}") from None
+
+
+def output_folder(path: str | Path, option: str) -> Path:
+    """``path`` as a folder to write into, created (with its parents) if missing -- checked
+    before any work starts; a one-line ConfigError naming ``option`` if it is a file or
+    cannot be created or written."""
+    p = Path(path)
+    allowed = "allowed: a folder (new or existing) you can write to"
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{option} '{p}' is a file; {allowed}")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{option} '{p}' cannot be created ({exc.strerror or exc}); "
+                          f"{allowed}") from None
+    try:  # the one test that holds for every user and file system: write a file there
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"{option} '{p}' is not writable ({exc.strerror or exc}); "
+                          f"{allowed}") from None
+    return p
+
+
+def output_file(path: str | Path, option: str) -> Path:
+    """``path`` as a file to write, its folder created if missing -- checked before any
+    work starts; a one-line ConfigError naming ``option`` if it is a folder or cannot be
+    written."""
+    p = Path(path)
+    allowed = "allowed: a file path in a folder you can write to"
+    if p.is_dir():
+        raise ConfigError(f"{option} '{p}' is a folder; {allowed}")
+    parent = p.parent
+    if parent.exists() and not parent.is_dir():
+        raise ConfigError(f"{option} '{p}': '{parent}' is a file, not a folder; {allowed}")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{option} '{p}': its folder cannot be created "
+                          f"({exc.strerror or exc}); {allowed}") from None
+    existed = p.exists()
+    try:  # open it for appending (nothing written), and leave no empty file behind
+        with p.open("a"):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"{option} '{p}' is not writable ({exc.strerror or exc}); "
+                          f"{allowed}") from None
+    if not existed:
+        p.unlink()
+    return p
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; a missing, unreadable or binary file or a syntax error is a
+    one-line ConfigError."""
+    p = Path(path)
+    text = read_text_file(p, "a TOML file")
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p} is not valid TOML: {exc}") from None
 
