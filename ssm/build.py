@@ -70,6 +70,7 @@ def _jsbsim_vehicles(scenario: Scenario) -> list[Vehicle]:
 DEFAULT_BANK_LIMIT_DEG = 45.0  # a fixed wing's bank limit when no aircraft names one
 DEFAULT_ROLL_TAU_S = 0.3  # first-order roll lag of a small fixed wing, when none is designed
 ROLL_RATE_LIMIT_DEG_S = 60.0  # ... and its roll-rate limit
+MAX_FLY_TURN_RADIUS_M = 100_000.0  # a Dubins re-fly's radius: beyond it, no turn is flown
 
 
 def fly_vehicle(
@@ -195,8 +196,9 @@ def fly_vehicle(
     else:
         r_c = speed * speed / (STANDARD_GRAVITY * math.tan(math.radians(bank)))
         sources["turn_radius_m"] = f"V^2 / (g tan bank) at {speed:g} m/s and {bank:g} deg"
-    if not (math.isfinite(r_c) and r_c > 0):
-        raise ConfigError(f"--r-c = {r_c!r} is not allowed; allowed: a radius > 0 m")
+    if not (math.isfinite(r_c) and 0 < r_c <= MAX_FLY_TURN_RADIUS_M):
+        raise ConfigError(f"--r-c = {r_c:g} is not allowed; allowed: a radius in (0, "
+                          f"{MAX_FLY_TURN_RADIUS_M:g}] m")
 
     guidance = {}
     if spec is not None and turn_radius is None:

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from ssm import __version__
-from ssm.validation import ConfigError, output_folder, positive_int_arg
+from ssm.validation import ConfigError, cases_arg, output_folder, positive_int_arg
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
         "a killed sweep; a store of another experiment is refused.",
     )
     sweep.add_argument("experiment", type=Path, help="experiment TOML file")
-    sweep.add_argument("--cases", type=positive_int_arg, help="cases per cell and planner "
+    sweep.add_argument("--cases", type=cases_arg, help="cases per cell and planner "
                        "(overrides the file's 'cases')")
     sweep.add_argument("--workers", type=positive_int_arg,
                        help="local worker processes (default: all cores)")

@@ -21,6 +21,7 @@ import numpy as np
 
 from ssm.scenario import apply_overrides, scenario_from_dict
 from ssm.validation import (
+    MAX_CASES,
     ConfigError,
     Field,
     choice,
@@ -195,7 +196,7 @@ _TOP = {
     "title": Field(string, ""),
     "scenario": Field(string, help="give the base scenario file, relative to this file"),
     "seed": Field(integer(0, 2**63 - 1), 0),
-    "cases": Field(integer(1, 1_000_000), 100),
+    "cases": Field(integer(1, MAX_CASES), 100),
     "planners": Field(lambda k, v: _names(k, v), help="list the planners to compare"),
     "metrics": Field(lambda k, v: _metric_list(k, v), ("average_reward",)),
     "set": Field(lambda k, v: v, {}),

@@ -166,6 +166,10 @@ class Scenario:
 # ---------------------------------------------------------------------------------- schema
 
 _POSITIVE = number(0.0, lo_open=True)
+MAX_CELLS = 1_000_000  # grid cells in an arena
+MAX_STEPS = 5_000_000  # steps in a mission
+MAX_HORIZON_STEPS = 10_000  # steps in a plan
+MAX_SPEED = 1000.0  # m/s, of an agent
 _PROB = number(0.0, 1.0)
 
 _TOP = {
@@ -207,7 +211,7 @@ _TARGETS = {
 }
 _AGENTS = {
     "count": Field(integer(1), 1),
-    "speed": Field(_POSITIVE, 20.0),
+    "speed": Field(number(0.0, MAX_SPEED, lo_open=True), 20.0),
     "start": Field(lambda k, v: _points_or_random(k, v), None),
     "vehicle": Field(string, "kinematic"),
     "turn_radius": Field(number(0.0), 0.0),
@@ -347,12 +351,26 @@ def _check_consistency(s: Scenario) -> None:
     a = s.arena
     for key, extent in (("length", a.length), ("width", a.width)):
         cells = extent / a.cell_size
+        if not cells <= MAX_CELLS:  # before anything counts them (1e308 m hung ssm check)
+            raise ConfigError(
+                f"arena.{key} = {describe(extent)} is {cells:.3g} cells of arena.cell_size = "
+                f"{describe(a.cell_size)}; allowed: at most {MAX_CELLS:,} cells in all (a "
+                "larger cell_size or a smaller arena)")
         if abs(cells - round(cells)) > 1e-9 * max(1.0, cells) or round(cells) < 1:
             raise ConfigError(
                 f"arena.cell_size = {describe(a.cell_size)} does not divide arena.{key} = "
                 f"{describe(extent)} into whole cells; allowed: a cell size such that "
                 f"{key} / cell_size is a whole number"
             )
+    if a.nx * a.ny > MAX_CELLS:
+        raise ConfigError(
+            f"arena.cell_size = {describe(a.cell_size)} makes {a.nx} x {a.ny} = "
+            f"{a.nx * a.ny:,} cells; allowed: at most {MAX_CELLS:,} (each belief map holds "
+            "one number per cell and per agent, each planner step reads them all)")
+    if a.nx * a.ny < 2:
+        raise ConfigError(
+            f"arena.cell_size = {describe(a.cell_size)} makes the arena one cell; allowed: "
+            "at least two cells (a target needs somewhere to move)")
     fp = s.sensor.footprint
     if fp % 2 == 0:
         raise ConfigError(
@@ -378,7 +396,20 @@ def _check_consistency(s: Scenario) -> None:
             f"time.duration = {describe(t.duration)} is not a whole number of time.dt = "
             f"{describe(t.dt)} steps; allowed: a multiple of dt"
         )
+    if round(steps) < 1:
+        raise ConfigError(
+            f"time.duration = {describe(t.duration)} is shorter than one step; allowed: a "
+            f"multiple of time.dt = {describe(t.dt)}, at least one step")
+    if steps > MAX_STEPS:
+        raise ConfigError(
+            f"time.duration = {describe(t.duration)} is {steps:.3g} steps of time.dt = "
+            f"{describe(t.dt)}; allowed: at most {MAX_STEPS:,} steps in a mission")
     p = s.planner
+    if p.horizon / t.dt > MAX_HORIZON_STEPS:
+        raise ConfigError(
+            f"planner.horizon = {describe(p.horizon)} is {p.horizon / t.dt:.3g} steps of "
+            f"time.dt = {describe(t.dt)}; allowed: at most {MAX_HORIZON_STEPS:,} steps (a "
+            "plan holds a position and a footprint per step; the thesis plans 50)")
     if p.horizon < t.dt:
         raise ConfigError(
             f"planner.horizon = {describe(p.horizon)} is shorter than one step; allowed: a number "
@@ -420,6 +451,12 @@ def _check_consistency(s: Scenario) -> None:
             f"slower than agents.speed = {describe(s.agents.speed)} m/s; allowed: a wind the "
             "aircraft can make progress against"
         )
+    far = 2.0 * max(a.length, a.width)
+    if kind == "dubins" and s.agents.turn_radius > far:
+        raise ConfigError(
+            f"agents.turn_radius = {describe(s.agents.turn_radius)} is more than twice the "
+            f"arena's {max(a.length, a.width):g} m; allowed: a radius in (0, {far:g}] m (a "
+            "turning circle that wide leaves the vehicle outside the arena nearly all the time)")
     if kind == "dubins" and s.agents.turn_radius <= 0:
         raise ConfigError(
             f"agents.turn_radius = {describe(s.agents.turn_radius)} is not positive; allowed: "

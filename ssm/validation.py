@@ -313,6 +313,20 @@ def positive_float_arg(text: str) -> float:
     return value
 
 
+MAX_CASES = 1_000_000  # cases per cell and planner, in an experiment file or --cases
+
+
+def cases_arg(text: str) -> int:
+    """argparse ``type=`` for --cases: a whole number in [1, MAX_CASES], as the file's key."""
+    import argparse
+
+    value = positive_int_arg(text)
+    if value > MAX_CASES:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer in "
+                                         f"[1, {MAX_CASES}] (as an experiment's cases)")
+    return value
+
+
 def positive_int_arg(text: str) -> int:
     """argparse ``type=``: a whole number >= 1."""
     import argparse

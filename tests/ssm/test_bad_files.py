@@ -119,3 +119,56 @@ def test_a_binary_plan_file_is_one_line_in_export_and_fly(binary, capsys):
     _one_line(capsys, "is not a UTF-8 text file", "expected a plan JSON file or a run folder")
     assert main(["fly", str(binary)]) == 2
     _one_line(capsys, "is not a UTF-8 text file", "expected a plan JSON file")
+
+
+# --- sizes with no bound, degenerate arenas, accepted nonsense (issue 45) -----------------
+
+
+def _variant(tmp_path: Path, old: str, new: str) -> Path:
+    text = CASE.read_text()
+    assert old in text
+    p = tmp_path / "s.toml"
+    p.write_text(text.replace(old, new, 1))
+    return p
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("length = 100.0", "length = 1e308",
+     "arena.length = 1e+308 is 2.5e+307 cells of arena.cell_size = 4.0; allowed: at most "
+     "1,000,000 cells"),  # hung ssm check
+    ("cell_size = 4.0", "cell_size = 0.01",
+     "makes 10000 x 10000 = 100,000,000 cells; allowed: at most 1,000,000"),  # hung the grid
+    ("cell_size = 4.0", "cell_size = 100.0", "makes the arena one cell"),  # 0 / 0, NaN
+    ("duration = 200.0", "duration = 1e-12", "is shorter than one step"),  # 0-step 'completed'
+    ("horizon = 10.0", "horizon = 1e9", "allowed: at most 10,000 steps"),  # asked for 64 GiB
+    ("speed = 20.0", "speed = 1e308", "agents.speed = 1e+308 is out of range; allowed: a "
+     "number in (0.0, 1000.0]"),
+    ('vehicle = "kinematic"', 'vehicle = "dubins"\nturn_radius = 1000.0',
+     "agents.turn_radius = 1000.0 is more than twice the arena's 100 m"),
+])
+def test_sizes_and_nonsense_are_refused_before_anything_runs(tmp_path, capsys, old, new,
+                                                             message):
+    p = _variant(tmp_path, old, new)
+    assert main(["check", str(p)]) == 2
+    _one_line(capsys, message)
+    assert main(["run", str(p), "--out", str(tmp_path / "run"), "--quiet"]) == 2
+    _one_line(capsys, message)
+    assert not (tmp_path / "run").exists()
+
+
+def test_cases_beyond_the_files_bound_are_refused_before_the_store(tmp_path, capsys):
+    exp = ROOT / "examples" / "experiments" / "fig4_18.toml"
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", str(exp), "--cases", "1000000000", "--out", str(tmp_path / "r")])
+    assert e.value.code == 2
+    _one_line(capsys, "--cases: '1000000000' is not allowed; allowed: an integer in [1, 1000000]")
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_huge_fly_radius_is_refused(capsys):
+    from ssm.build import fly_vehicle
+    from ssm.validation import ConfigError
+
+    with pytest.raises(ConfigError, match=r"--r-c = 1e\+09 is not allowed; allowed: a radius "
+                                          r"in \(0, 100000\] m"):
+        fly_vehicle(None, 20.0, "dubins", turn_radius=1e9)
