@@ -124,6 +124,7 @@ def run_fly(args) -> int:
     if show:
         print(file=sys.stderr)
     try:
+        out.mkdir(parents=True, exist_ok=True)
         (out / "flyability.json").write_text(json.dumps(public(report), indent=2) + "\n")
     except OSError as exc:
         raise ConfigError(f"--out '{out}' cannot be written ({exc.strerror}); allowed: a "

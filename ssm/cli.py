@@ -245,9 +245,13 @@ def cmd_report(args) -> int:
     # a sweep's folder holds one store; a named store file (docs/results/NAME.sqlite) gets a
     # report of its own name, so that stores sharing a folder do not overwrite each other's
     out = path.parent / ("report.md" if path.name == "results.sqlite" else f"{path.stem}.md")
-    out.write_text(text)
     print(text, end="")
-    print(f"\n(written to {out})")
+    try:
+        out.write_text(text)
+    except OSError as exc:  # a store in a read-only folder is still reported
+        print(f"\n(not written to {out}: {exc.strerror or exc})")
+    else:
+        print(f"\n(written to {out})")
     return EXIT_OK
 
 

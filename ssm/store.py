@@ -8,9 +8,13 @@ results) and refuses to mix in results of another experiment.
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import sqlite3
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +36,54 @@ class ResultRow:
     timing: dict[str, Any]
 
 
+@contextmanager
+def sweep_lock(path: str | Path) -> Iterator[None]:
+    """Hold the store at ``path`` for one sweep: a second sweep on it would run every case
+    again (nothing double-counted, the work doubled), so it is refused in one line naming
+    the sweep that holds it. An advisory lock on ``PATH.lock``, released by the kernel when
+    the holder exits, however it exits (SIGKILL included)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(p.with_name(p.name + ".lock"), os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            raise ConfigError(
+                f"another sweep (pid {holder}) is running on {p}; allowed: wait for it to "
+                "finish (then the same command resumes), or another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def _exclusive(p: Path) -> Iterator[None]:
+    fd = os.open(p, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _read_only(p: Path) -> sqlite3.Connection:
+    """A connection that writes nothing into the store or beside it. A store no writer has
+    open (no -wal file beside it: a finished or committed sweep) is read as immutable, so
+    no -wal or -shm file is made, and a folder that cannot be written still reads; a store
+    being written (a running or killed sweep left its -wal) is read through the WAL, which
+    needs the -shm that sweep made."""
+    uri = p.resolve().as_uri()
+    live = p.with_name(p.name + "-wal").exists()
+    conn = sqlite3.connect(f"{uri}?{'mode=ro' if live else 'immutable=1'}", uri=True,
+                           timeout=30)
+    conn.execute("SELECT 1 FROM sqlite_master LIMIT 1")
+    return conn
+
+
 class ResultsStore:
     def __init__(self, path: str | Path, conn: sqlite3.Connection) -> None:
         self.path = Path(path)
@@ -45,12 +97,25 @@ class ResultsStore:
         absent; a store of another experiment, or a file that is not a store, is refused."""
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
+        # two openers of a new store found it empty and both created it ("table meta
+        # already exists"): opening, the check and the CREATE are one step under an
+        # exclusive flock of the file (SQLite's own locks are fcntl ones, independent), so
+        # the second waits and finds the first one's tables -- and no two connections race
+        # for the WAL switch, which can deadlock until the busy timeout
+        with _exclusive(p):
+            return cls._create_or_open(p, identity, experiment)
+
+    @classmethod
+    def _create_or_open(cls, p: Path, identity: str, experiment: dict) -> ResultsStore:
         store = cls._connect(p)
         try:
+            store._conn.execute("BEGIN IMMEDIATE")
             meta = store._meta()
-        except ConfigError:
+        except (ConfigError, sqlite3.DatabaseError) as exc:
             store.close()
-            raise
+            if isinstance(exc, ConfigError):
+                raise
+            raise ConfigError(f"{p} is not a results store ({exc})") from None
         if meta is None:
             with store._conn:
                 store._conn.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT)")
@@ -67,6 +132,7 @@ class ResultsStore:
                      ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z"))],
                 )
         elif meta.get("identity") != identity:
+            store._conn.rollback()
             store.close()
             raise ConfigError(
                 f"{p} holds results of a different experiment ({meta.get('name', '?')}, "
@@ -87,18 +153,23 @@ class ResultsStore:
         if not p.exists():
             raise ConfigError(f"no results store at {p}; expected the results.sqlite a sweep "
                               "wrote (or its folder)")
-        store = cls._connect(p)
+        store = cls._connect(p, read_only=True)
         if store._meta() is None:
             store.close()
             raise ConfigError(f"{p} is not a results store (it has no sweep metadata)")
         return store
 
     @classmethod
-    def _connect(cls, p: Path) -> ResultsStore:
+    def _connect(cls, p: Path, read_only: bool = False) -> ResultsStore:
+        """A connection; ``read_only`` for reading (reports, plots): it changes nothing in
+        or beside the file (no WAL switch), so a store in a read-only folder reads."""
         try:
-            conn = sqlite3.connect(p, timeout=30)
-            conn.execute("PRAGMA journal_mode=WAL")
-            conn.execute("PRAGMA synchronous=NORMAL")  # durable across a killed process
+            if read_only:
+                conn = _read_only(p)
+            else:
+                conn = sqlite3.connect(p, timeout=30, isolation_level="DEFERRED")
+                conn.execute("PRAGMA journal_mode=WAL")
+                conn.execute("PRAGMA synchronous=NORMAL")  # durable across a killed process
         except sqlite3.DatabaseError as exc:
             raise ConfigError(f"{p} is not a results store ({exc})") from None
         return cls(p, conn)

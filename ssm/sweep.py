@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ssm.experiment import Case, Experiment, flatten_summary
-from ssm.store import ResultRow, ResultsStore
+from ssm.store import ResultRow, ResultsStore, sweep_lock
 from ssm.validation import ConfigError
 
 STORE_NAME = "results.sqlite"
@@ -116,7 +116,7 @@ class DaskCluster:
             ) from None
         try:
             self._client = Client(address, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:  # ValueError: not an address
             raise ConfigError(
                 f"--scheduler {address}: cannot reach a dask scheduler ({exc}); allowed: the "
                 "address of a running scheduler, e.g. tcp://127.0.0.1:8786"
@@ -209,6 +209,18 @@ def run_sweep(
     """Run every case of ``exp`` not yet in the store at ``out_dir``; resumable."""
     n_cases = exp.cases if cases is None else cases
     store_path = Path(out_dir) / STORE_NAME
+    # a cluster is reached before the store is made: a bad address leaves nothing behind
+    cluster = DaskCluster(scheduler) if scheduler else None
+    try:
+        with sweep_lock(store_path):
+            return _sweep(exp, store_path, n_cases, workers, cluster, progress)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
+           cluster: DaskCluster | None, progress: bool) -> SweepOutcome:
     store = ResultsStore.create_or_open(store_path, exp.identity(), experiment_record(exp, n_cases))
     try:
         all_cases = exp.case_list(n_cases)
@@ -219,7 +231,7 @@ def run_sweep(
         t0 = time.perf_counter()
         bookkeeping = 0.0
         if todo:
-            executor = DaskCluster(scheduler) if scheduler else LocalProcesses(workers)
+            executor = cluster or LocalProcesses(workers)
             bar = _bar(len(all_cases), already, exp.name, progress)
             try:
                 for row in executor.run(run_case, tasks_for(exp, todo)):
@@ -235,7 +247,8 @@ def run_sweep(
             finally:
                 if bar is not None:
                     bar.close()
-                executor.close()
+                if executor is not cluster:
+                    executor.close()
         return SweepOutcome(store_path, len(all_cases), already, ran, failed,
                             time.perf_counter() - t0, bookkeeping)
     finally:

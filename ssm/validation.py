@@ -237,20 +237,21 @@ def read_text_file(path: str | Path, expected: str) -> str:
 
 
 def output_folder(path: str | Path, option: str) -> Path:
-    """``path`` as a folder to write into, created (with its parents) if missing -- checked
-    before any work starts; a one-line ConfigError naming ``option`` if it is a file or
-    cannot be created or written."""
+    """``path`` as a folder to write into -- checked before any work starts, and nothing
+    made: the folder itself if it exists, else the nearest folder above it that does, must
+    take a file; a one-line ConfigError naming ``option`` if a part of it is a file or it
+    cannot be written."""
     p = Path(path)
     allowed = "allowed: a folder (new or existing) you can write to"
     if p.exists() and not p.is_dir():
         raise ConfigError(f"{option} '{p}' is a file; {allowed}")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"{option} '{p}' cannot be created ({exc.strerror or exc}); "
-                          f"{allowed}") from None
+    base = p
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise ConfigError(f"{option} '{p}' cannot be created ('{base}' is a file); {allowed}")
     try:  # the one test that holds for every user and file system: write a file there
-        with tempfile.TemporaryFile(dir=p):
+        with tempfile.TemporaryFile(dir=base):
             pass
     except OSError as exc:
         raise ConfigError(f"{option} '{p}' is not writable ({exc.strerror or exc}); "
