@@ -66,6 +66,12 @@ def run_case(task: CaseTask) -> ResultRow:
                      timing)
 
 
+def _lost_case(task: CaseTask, why: str) -> ResultRow:
+    """The row of a case whose worker died under it (recorded as failed, with why)."""
+    return ResultRow(task.key, task.cell, task.planner, task.index, "error",
+                     f"WorkerLost: {why}", {}, {})
+
+
 def _max_rss_mb() -> float | None:
     """Peak resident memory of this worker process so far (MB), or None where unknown."""
     try:
@@ -86,18 +92,73 @@ def tasks_for(exp: Experiment, cases: list[Case]) -> list[CaseTask]:
 # --------------------------------------------------------------------------- executors
 
 
+_END = object()
+
+
 class LocalProcesses:
     """A pool of local worker processes (spawned, so each worker starts clean)."""
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
-        self._pool = cf.ProcessPoolExecutor(
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
             initializer=_exit_with_parent, initargs=(os.getpid(),),
         )
 
-    def run(self, fn: Callable, items: Iterable) -> Iterator[Any]:
-        yield from _windowed(self._pool.submit, cf.wait, items, fn, 2 * self.workers)
+    def run(self, fn: Callable, items: Iterable,
+            lost: Callable[[Any, str], Any] | None = None) -> Iterator[Any]:
+        """``fn(item)`` for every item, results as they complete. A worker that dies
+        (killed, out of memory) breaks the whole pool: the pool is replaced and the items
+        it had in flight run again, one at a time, so the one that kills its worker is
+        found; that one yields ``lost(item, why)`` (without ``lost``: the error is raised),
+        the others their results."""
+        it = iter(items)
+        window = 2 * self.workers
+        pending: dict[cf.Future, Any] = {}
+        suspects: list[Any] = []
+        while True:
+            while not suspects and len(pending) < window:
+                item = next(it, _END)
+                if item is _END:
+                    break
+                pending[self._pool.submit(fn, item)] = item
+            if not pending and not suspects:
+                return
+            if suspects and not pending:  # each alone: a death now is its own
+                item = suspects.pop(0)
+                try:
+                    result = self._pool.submit(fn, item).result()
+                except cf.process.BrokenProcessPool:
+                    self._renew()
+                    if lost is None:
+                        raise
+                    yield lost(item, "its worker process died twice (killed, or out of "
+                                     "memory); the case was tried again alone")
+                    continue
+                yield result
+                continue
+            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            broken = False
+            for fut in done:
+                item = pending.pop(fut)
+                try:
+                    result = fut.result()
+                except cf.process.BrokenProcessPool:
+                    broken = True
+                    suspects.append(item)
+                    continue
+                yield result
+            if broken:  # every other case in flight went down with the pool
+                suspects.extend(pending.values())
+                pending.clear()
+                self._renew()
+
+    def _renew(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = self._new_pool()
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -123,18 +184,34 @@ class DaskCluster:
             ) from None
         self.workers = max(1, sum(self._client.nthreads().values()))
 
-    def run(self, fn: Callable, items: Iterable) -> Iterator[Any]:
-        from distributed import as_completed
+    def run(self, fn: Callable, items: Iterable,
+            lost: Callable[[Any, str], Any] | None = None) -> Iterator[Any]:
+        """As :meth:`LocalProcesses.run`; dask reschedules the cases of a lost worker
+        itself and gives up on one that killed its workers (KilledWorker): ``lost``."""
+        from distributed import KilledWorker, as_completed
 
         it = iter(items)
-        first = [self._client.submit(fn, item, pure=False)
-                 for item in itertools.islice(it, 2 * self.workers)]
+        items_of = {}
+        first = []
+        for item in itertools.islice(it, 2 * self.workers):
+            fut = self._client.submit(fn, item, pure=False)
+            items_of[fut.key] = item
+            first.append(fut)
         queue = as_completed(first)
         for fut in queue:
-            yield fut.result()
+            item = items_of.pop(fut.key)
+            try:
+                result = fut.result()
+            except KilledWorker as exc:
+                if lost is None:
+                    raise
+                result = lost(item, f"dask gave up on it: it killed its workers ({exc})")
+            yield result
             nxt = next(it, None)
             if nxt is not None:
-                queue.add(self._client.submit(fn, nxt, pure=False))
+                nf = self._client.submit(fn, nxt, pure=False)
+                items_of[nf.key] = nxt
+                queue.add(nf)
 
     def close(self) -> None:
         self._client.close()
@@ -151,19 +228,6 @@ def _exit_with_parent(parent: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
-
-
-def _windowed(submit, wait, items: Iterable, fn: Callable, window: int) -> Iterator[Any]:
-    """Keep at most ``window`` tasks in flight; yield results as they complete."""
-    it = iter(items)
-    pending = {submit(fn, item) for item in itertools.islice(it, window)}
-    while pending:
-        done, pending = wait(pending, return_when=cf.FIRST_COMPLETED)
-        for fut in done:
-            yield fut.result()
-            nxt = next(it, None)
-            if nxt is not None:
-                pending.add(submit(fn, nxt))
 
 
 # ------------------------------------------------------------------------------ sweep
@@ -234,7 +298,7 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
             executor = cluster or LocalProcesses(workers)
             bar = _bar(len(all_cases), already, exp.name, progress)
             try:
-                for row in executor.run(run_case, tasks_for(exp, todo)):
+                for row in executor.run(run_case, tasks_for(exp, todo), lost=_lost_case):
                     b0 = time.perf_counter()
                     store.add(row)
                     ran += 1
