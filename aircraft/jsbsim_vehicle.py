@@ -382,7 +382,8 @@ class JSBSimVehicle:
 
     def _fault(self, kind: str, what: str) -> None:
         t = self._steps / self.rate_hz
-        raise VehicleFault(kind, f"{self.model} at t = {t:.2f} s: {kind.replace('_', ' ')}: {what}")
+        raise VehicleFault(kind, f"{self.model} at t = {t:.2f} s: {kind.replace('_', ' ')}: {what}",
+                           t)
 
     def _read_state(self, t: float) -> VehicleState:
         n = self._n

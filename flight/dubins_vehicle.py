@@ -222,6 +222,7 @@ class DubinsVehicle:
                 "nan_state",
                 f"Dubins vehicle state became non-finite at t = {self._time:.3f} s "
                 f"(x={self._x}, y={self._y}, heading={self._heading})",
+                self._time,
             )
         return self.state
 

@@ -240,7 +240,11 @@ class MissionLoop:
         except VehicleFault as fault:
             self.step_index -= 1
             self.status, self.error = "vehicle_fault", f"{fault.kind}: {fault}"
-            self.log.emit({"t": round(t, 6), "event": "vehicle_fault", "kind": fault.kind,
+            # when it happened, inside the step that did not complete (the vehicle's own
+            # time where it knows it, else the step's end); the mission's state, and its
+            # sim_time_s, stay those of the last completed step
+            when = round(fault.time if fault.time is not None else t, 6)
+            self.log.emit({"t": when, "event": "vehicle_fault", "kind": fault.kind,
                            "message": str(fault)})
             return False
         for a, st in enumerate(states):

@@ -19,12 +19,14 @@ class VehicleFault(RuntimeError):
     """A vehicle could not go on (stall, loss of control, NaN state, limit exceeded...).
 
     The closed loop records it as an event and ends that vehicle's run; ``kind`` is a short
-    machine-readable name (``"stall"``, ``"nan_state"``...) and the message says what happened.
+    machine-readable name (``"stall"``, ``"nan_state"``...) and the message says what
+    happened; ``time`` (s, the vehicle's clock) when it happened, where the vehicle knows it.
     """
 
-    def __init__(self, kind: str, message: str) -> None:
+    def __init__(self, kind: str, message: str, time: float | None = None) -> None:
         super().__init__(message)
         self.kind = kind
+        self.time = time
 
 
 @dataclass(frozen=True)

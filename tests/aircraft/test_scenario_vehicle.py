@@ -100,6 +100,11 @@ def test_a_stall_during_the_mission_ends_it_with_status_vehicle_fault(tmp_path, 
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
     faults = [e for e in events if e["event"] == "vehicle_fault"]
     assert len(faults) == 1 and faults[0]["kind"] == "stall"
+    # the event's time is the fault's, as its message says (it was the end of the step
+    # being flown), inside the step after the last completed one (sim_time_s)
+    said = float(faults[0]["message"].split(" at t = ")[1].split(" s:")[0])
+    assert faults[0]["t"] == pytest.approx(said, abs=0.005)
+    assert summary["sim_time_s"] < faults[0]["t"] <= summary["sim_time_s"] + 0.8
 
 
 def test_a_sweep_records_the_stalled_case_and_goes_on():
