@@ -30,7 +30,7 @@ from flight.flyability_metrics import Tolerances, agent_metrics, default_reach
 from flight.refly import FlyVehicle, Samples, Window, fly_planned, fly_predicted, fly_windows
 from flight.verdict import Thresholds, Verdict, judge_agent
 from ssm.grid import Grid
-from ssm.validation import ConfigError, read_text_file
+from ssm.validation import ConfigError, read_text_file, speed_problem
 from ssm.vehicle import VehicleFault, WaypointPath
 
 # Thesis chapter 4 defaults (section 4.5.1), used for plan files that give no arena:
@@ -163,8 +163,9 @@ def _load_plan(path: Path, expected: str) -> FlyInput:
     if not isinstance(data, dict) or "paths" not in data or "speed" not in data:
         raise ConfigError(f"'{path}' has no 'speed' and 'paths'; {expected}")
     speed = data["speed"]
-    if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
-        raise ConfigError(f"{path}: speed = {speed!r} is not allowed; allowed: a number > 0 m/s")
+    problem = speed_problem(speed)
+    if problem:
+        raise ConfigError(f"{path}: speed = {json.dumps(speed)} {problem}")
     dt = data.get("dt", DEFAULT_DT)
     if not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0 < dt <= 60):
         raise ConfigError(f"{path}: dt = {dt!r} is not allowed; allowed: a number in (0, 60] s")

@@ -38,6 +38,7 @@ from mission.geojson import _positions, arena_geojson, write_geojson
 from mission.mavlink_vehicle import DEFAULT_ORIGIN
 from mission.qgc_plan import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4, write_plan
 from mission.wpl import write_wpl
+from ssm.validation import one_line, speed_arg, speed_problem
 from ssm.vehicle import WaypointPath
 
 EXIT_OK, EXIT_USAGE, EXIT_NOT_FLYABLE = 0, 2, 3
@@ -86,7 +87,8 @@ def add_export_parser(sub) -> argparse.ArgumentParser:
         "--heading", type=float, help="arena heading, deg CCW from east (default: scenario's or 0)"
     )
     p.add_argument("--height", type=float, default=100.0, help="flying height above home, m")
-    p.add_argument("--speed", type=float, help="speed, m/s (default: the scenario's agents.speed)")
+    p.add_argument("--speed", type=speed_arg,
+                   help="speed, m/s (default: the scenario's agents.speed)")
     p.add_argument(
         "--frame",
         choices=("relative", "amsl"),
@@ -136,7 +138,7 @@ def run_export(args: argparse.Namespace) -> int:
         print(f"ssm export: not flyable, nothing written: {e}", file=sys.stderr)
         return EXIT_NOT_FLYABLE
     except (ExportError, ValueError, OSError) as e:
-        print(f"ssm export: error: {e}", file=sys.stderr)
+        print(f"ssm export: error: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     for line in notes:  # only once the mission is written: bad input stays one line
         print(f"ssm export: {line}", file=sys.stderr)
@@ -351,7 +353,10 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
             raise ExportError(f"{src}: a plan file is a JSON object with 'paths'")
         plans = [_check_plan({"t": doc.get("t", 0.0), "paths": doc["paths"]}, str(src))]
         if "speed" in doc:
-            meta["speed"] = _plan_number(src, "speed", doc["speed"], "a speed > 0 m/s")
+            problem = speed_problem(doc["speed"])
+            if problem:
+                raise ExportError(f"{src}: speed = {json.dumps(doc['speed'])} {problem}")
+            meta["speed"] = float(doc["speed"])
         if "arena" in doc:
             a = doc["arena"]
             if not isinstance(a, dict) or not {"length", "width"} <= set(a):

@@ -11,14 +11,14 @@ import sys
 from pathlib import Path
 
 from ssm import __version__
-from ssm.validation import ConfigError, cases_arg, output_folder, positive_int_arg
+from ssm.validation import ConfigError, cases_arg, one_line, output_folder, positive_int_arg
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line and exit code 2, like config errors
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -298,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ConfigError as exc:
-        print(f"ssm: error: {exc}", file=sys.stderr)
+        print(f"ssm: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("ssm: interrupted", file=sys.stderr)

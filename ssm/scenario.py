@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ssm.validation import (
+    SPEED_RANGE,
     ConfigError,
     Field,
     boolean,
@@ -169,7 +170,6 @@ _POSITIVE = number(0.0, lo_open=True)
 MAX_CELLS = 1_000_000  # grid cells in an arena
 MAX_STEPS = 5_000_000  # steps in a mission
 MAX_HORIZON_STEPS = 10_000  # steps in a plan
-MAX_SPEED = 1000.0  # m/s, of an agent
 _PROB = number(0.0, 1.0)
 
 _TOP = {
@@ -211,7 +211,7 @@ _TARGETS = {
 }
 _AGENTS = {
     "count": Field(integer(1), 1),
-    "speed": Field(number(0.0, MAX_SPEED, lo_open=True), 20.0),
+    "speed": Field(number(*SPEED_RANGE), 20.0),
     "start": Field(lambda k, v: _points_or_random(k, v), None),
     "vehicle": Field(string, "kinematic"),
     "turn_radius": Field(number(0.0), 0.0),
@@ -391,6 +391,10 @@ def _check_consistency(s: Scenario) -> None:
             )
     t = s.time
     steps = t.duration / t.dt
+    if not steps <= MAX_STEPS:  # before rounding it (dt = 1e-309 made it inf)
+        raise ConfigError(
+            f"time.duration = {describe(t.duration)} is {steps:.3g} steps of time.dt = "
+            f"{describe(t.dt)}; allowed: at most {MAX_STEPS:,} steps in a mission")
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise ConfigError(
             f"time.duration = {describe(t.duration)} is not a whole number of time.dt = "
@@ -400,10 +404,6 @@ def _check_consistency(s: Scenario) -> None:
         raise ConfigError(
             f"time.duration = {describe(t.duration)} is shorter than one step; allowed: a "
             f"multiple of time.dt = {describe(t.dt)}, at least one step")
-    if steps > MAX_STEPS:
-        raise ConfigError(
-            f"time.duration = {describe(t.duration)} is {steps:.3g} steps of time.dt = "
-            f"{describe(t.dt)}; allowed: at most {MAX_STEPS:,} steps in a mission")
     p = s.planner
     if p.horizon / t.dt > MAX_HORIZON_STEPS:
         raise ConfigError(

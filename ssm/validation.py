@@ -23,6 +23,13 @@ class ConfigError(ValueError):
 _MISSING = object()
 
 
+def one_line(message: object) -> str:
+    """``message`` as one line: a value quoted in it may hold newlines or other control
+    characters (a name = "0\n" from a user's file), which are shown escaped."""
+    text = str(message)
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def describe(value: Any) -> str:
     """A short rendering of a TOML value for error messages."""
     if isinstance(value, str):
@@ -315,6 +322,32 @@ def positive_float_arg(text: str) -> float:
 
 
 MAX_CASES = 1_000_000  # cases per cell and planner, in an experiment file or --cases
+#: The speeds a UAV (an agent, a plan file's, --speed) may fly, m/s: below, a flight of a
+#: plan's legs takes years of simulated time (a plan at 1e-12 m/s hung ssm export)
+SPEED_RANGE = (0.1, 1000.0)
+
+
+def speed_problem(value: Any) -> str | None:
+    """Why ``value`` is not a UAV speed (the tail of a one-line error), or None."""
+    lo, hi = SPEED_RANGE
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and lo <= value <= hi):
+        return f"is not allowed; allowed: a speed in [{lo:g}, {hi:g}] m/s"
+    return None
+
+
+def speed_arg(text: str) -> float:
+    """argparse ``type=`` for a UAV speed (:data:`SPEED_RANGE`)."""
+    import argparse
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    problem = speed_problem(value)
+    if problem:
+        raise argparse.ArgumentTypeError(f"{text!r} {problem}")
+    return value
 
 
 def cases_arg(text: str) -> int:

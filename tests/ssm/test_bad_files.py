@@ -103,6 +103,8 @@ def test_a_scenario_name_that_climbs_out_of_the_runs_folder_is_refused(tmp_path,
     ({"speed": 20, "paths": [[[0, 0], [100, 0]]], "arena": {"length": 500}},
      'arena = {"length": 500} is not allowed; allowed: {"length": L, "width": W} in m'),
     ({"speed": "a", "paths": [[[0, 0], [100, 0]]]}, 'speed = "a" is not allowed'),
+    ({"speed": 1e-12, "paths": [[[0, 0], [100, 0]]]},  # hung ssm export
+     "speed = 1e-12 is not allowed; allowed: a speed in [0.1, 1000] m/s"),
     ({"speed": 20, "paths": [[[0, 0], [100, 0]]], "arena": {"length": "a", "width": 5}},
      'arena.length = "a" is not allowed; allowed: a length > 0 m'),
 ])
@@ -142,7 +144,8 @@ def _variant(tmp_path: Path, old: str, new: str) -> Path:
     ("duration = 200.0", "duration = 1e-12", "is shorter than one step"),  # 0-step 'completed'
     ("horizon = 10.0", "horizon = 1e9", "allowed: at most 10,000 steps"),  # asked for 64 GiB
     ("speed = 20.0", "speed = 1e308", "agents.speed = 1e+308 is out of range; allowed: a "
-     "number in (0.0, 1000.0]"),
+     "number in [0.1, 1000.0]"),
+    ("speed = 20.0", "speed = 1e-12", "agents.speed = 1e-12 is out of range"),
     ('vehicle = "kinematic"', 'vehicle = "dubins"\nturn_radius = 1000.0',
      "agents.turn_radius = 1000.0 is more than twice the arena's 100 m"),
 ])

@@ -67,7 +67,7 @@ CASES = [
     ("even footprint", _with("sensor", "footprint", "4"), "sensor.footprint = 4 is even"),
     ("cell size", _with("arena", "cell_size", "3.0"), "arena.cell_size = 3.0 does not divide"),
     ("zero speed", _with("agents", "speed", "0.0"), "agents.speed = 0.0 is out of range"),
-    ("negative speed", _with("agents", "speed", "-20"), "allowed: a number in (0.0, 1000.0]"),
+    ("negative speed", _with("agents", "speed", "-20"), "allowed: a number in [0.1, 1000.0]"),
     ("zero dt", _with("time", "dt", "0"), "time.dt = 0 is out of range"),
     ("negative duration", _with("time", "duration", "-5.0"), "time.duration = -5.0"),
     ("too many agents", _with("agents", "count", "700"), "agents.count = 700 is more agents"),
