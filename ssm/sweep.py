@@ -124,7 +124,12 @@ class LocalProcesses:
                 item = next(it, _END)
                 if item is _END:
                     break
-                pending[self._pool.submit(fn, item)] = item
+                try:
+                    pending[self._pool.submit(fn, item)] = item
+                except cf.process.BrokenProcessPool:  # it broke since the last wait
+                    suspects.extend([*pending.values(), item])
+                    pending.clear()
+                    self._renew()
             if not pending and not suspects:
                 return
             if suspects and not pending:  # each alone: a death now is its own
