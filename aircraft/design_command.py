@@ -28,9 +28,10 @@ def add_aircraft_parser(subparsers) -> argparse.ArgumentParser:
         "design",
         help="trim MODEL, linearise it and design its autopilot",
         description="Trim MODEL in level flight (FGTrim), linearise it by finite differences, "
-        "name its modes from the eigenvalues, design roll, yaw damper, pitch/altitude and "
-        "airspeed loops with python-control by the rule of aircraft/autopilot.py, and report "
-        "gain/phase margins and step responses.",
+        "name its modes from the eigenvalues, design the roll, yaw damper, pitch and TECS "
+        "(height and speed by total energy) loops with python-control by the rule of "
+        "aircraft/autopilot.py, and report gain/phase margins, step responses and every "
+        "design target, met or not and why.",
         epilog="Example: ssm aircraft design aerosonde --speed 25 --altitude 100",
     )
     _design_point_arguments(design)
