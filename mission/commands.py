@@ -38,7 +38,14 @@ from mission.geojson import _positions, arena_geojson, write_geojson
 from mission.mavlink_vehicle import DEFAULT_ORIGIN
 from mission.qgc_plan import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4, write_plan
 from mission.wpl import write_wpl
-from ssm.validation import one_line, speed_arg, speed_problem
+from ssm.validation import (
+    ConfigError,
+    one_line,
+    output_file,
+    read_text_file,
+    speed_arg,
+    speed_problem,
+)
 from ssm.vehicle import WaypointPath
 
 EXIT_OK, EXIT_USAGE, EXIT_NOT_FLYABLE = 0, 2, 3
@@ -178,8 +185,6 @@ def export(args: argparse.Namespace, notes: list[str] | None = None) -> Path:
         chosen = plans_of(plans, args.agent)
     agent_plans = [np.asarray(p["paths"][args.agent], dtype=float) for p in chosen]
     route = agent_plans[0] if len(chosen) == 1 else flown_route(chosen, args.agent, speed)
-    from ssm.validation import output_file
-
     out = output_file(args.out or _default_out(src, args), "--out")
     problems = route_problems(args, scenario, route, speed, meta.get("arena"))
     notes.extend(f"warning: {why}" for why in problems)
@@ -316,8 +321,6 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
         if not events.is_file():
             raise ExportError(f"{src}: not a run folder (no events.jsonl)")
         plans = []
-        from ssm.validation import ConfigError, read_text_file
-
         try:
             text = read_text_file(events, "the events.jsonl a run writes")
         except ConfigError as e:
@@ -332,8 +335,6 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
             if ev.get("event") == "replan" and "paths" in ev:
                 plans.append(_check_plan(ev, f"{events}:{n}"))
         from ssm.run_folder import run_scenario
-        from ssm.validation import ConfigError
-
         try:
             sc = run_scenario(src)
         except ConfigError:
@@ -341,8 +342,6 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
         if sc is not None:
             meta.update(scenario=sc, speed=sc.agents.speed, arena=(sc.arena.length, sc.arena.width))
     elif src.is_file():
-        from ssm.validation import ConfigError, read_text_file
-
         try:
             doc = json.loads(read_text_file(src, "a plan JSON file or a run folder"))
         except ConfigError as e:

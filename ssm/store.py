@@ -44,30 +44,38 @@ def sweep_lock(path: str | Path) -> Iterator[None]:
     the holder exits, however it exits (SIGKILL included)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(p.with_name(p.name + ".lock"), os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+    with _flock(p.with_name(p.name + ".lock"), wait=False) as fd:
+        if fd is None:
             raise ConfigError(
-                f"another sweep (pid {holder}) is running on {p}; allowed: wait for it to "
-                "finish (then the same command resumes), or another --out") from None
+                f"another sweep (pid {_holder(p)}) is running on {p}; allowed: wait for it "
+                "to finish (then the same command resumes), or another --out")
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)
         yield
-    finally:
-        os.close(fd)
 
 
 @contextmanager
-def _exclusive(p: Path) -> Iterator[None]:
-    fd = os.open(p, os.O_RDWR | os.O_CREAT, 0o644)
+def _flock(path: Path, wait: bool) -> Iterator[int | None]:
+    """An exclusive flock of ``path`` (created if missing) held for the block: its file
+    descriptor, or None if ``wait`` is False and another process holds it."""
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+            held = True
+        except BlockingIOError:
+            held = False
+        yield fd if held else None
     finally:
         os.close(fd)
+
+
+def _holder(store: Path) -> str:
+    """The pid the holder of ``store``'s sweep lock wrote into it."""
+    try:
+        return store.with_name(store.name + ".lock").read_text().strip() or "?"
+    except OSError:
+        return "?"
 
 
 def _read_only(p: Path) -> sqlite3.Connection:
@@ -102,7 +110,7 @@ class ResultsStore:
         # exclusive flock of the file (SQLite's own locks are fcntl ones, independent), so
         # the second waits and finds the first one's tables -- and no two connections race
         # for the WAL switch, which can deadlock until the busy timeout
-        with _exclusive(p):
+        with _flock(p, wait=True):
             return cls._create_or_open(p, identity, experiment)
 
     @classmethod
@@ -111,10 +119,11 @@ class ResultsStore:
         try:
             store._conn.execute("BEGIN IMMEDIATE")
             meta = store._meta()
-        except (ConfigError, sqlite3.DatabaseError) as exc:
+        except ConfigError:
             store.close()
-            if isinstance(exc, ConfigError):
-                raise
+            raise
+        except sqlite3.DatabaseError as exc:
+            store.close()
             raise ConfigError(f"{p} is not a results store ({exc})") from None
         if meta is None:
             with store._conn:
