@@ -4,7 +4,7 @@ L1 guidance of :mod:`flight.guidance`.
 
 Frames: JSBSim integrates on the WGS-84 ellipsoid; the arena's local frame (x east,
 y north, origin at the south-west corner) is placed on it by a
-:class:`mission.geo.GeoReference` (the project's one geodetic conversion). The reported
+:class:`flight.geo.GeoReference` (the project's one geodetic conversion). The reported
 state uses its exact transform; the guidance inside the 120 Hz loop uses the tangent
 plane of that transform at the origin (its Jacobian, computed once), which differs from
 the exact one by < 0.2 m within 1 km and costs two multiplications instead of a
@@ -39,8 +39,8 @@ from aircraft.trim import (
     trim_fdm,
     trim_model,
 )
+from flight.geo import GeoReference
 from flight.guidance import L1Guidance, L1Params, legs_from
-from mission.geo import GeoReference
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
 
 MIN_AGL = 2.0  # m: lower than this the aircraft has hit the ground (flat arena)
@@ -104,6 +104,7 @@ class JSBSimVehicle:
     loiter radius the same, acceptance radius r_min (as the Dubins vehicle: the turn onto
     the next leg starts about one radius before the corner instead of past it).
     ``record`` keeps one row per 120 Hz step in :attr:`log` for tests and plots.
+    ``turn_radius``: the turn its planners plan at (default the level-turn formula's).
     """
 
     def __init__(
@@ -122,6 +123,7 @@ class JSBSimVehicle:
         loiter_radius: float | None = None,
         acceptance_radius: float | None = None,
         record: bool = False,
+        turn_radius: float | None = None,
     ) -> None:
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate_hz = {rate_hz!r} is not allowed; allowed: a rate > 0 Hz")
@@ -145,6 +147,9 @@ class JSBSimVehicle:
         self.design = designed_autopilot(model, self.speed, self.altitude)
         self.autopilot = Autopilot(self.design.gains, 1.0 / self.rate_hz)
         self.min_turn_radius = self.spec.turn_radius(self.speed)  # level turn at the limit
+        # what its planners plan at (D63): the measured steady turn where the composition
+        # root gives it (aircraft.turning), else the level-turn formula
+        self.turn_radius = self.min_turn_radius if turn_radius is None else float(turn_radius)
         default = guidance_params(self.spec, self.speed, l1_damping)
         self.params = replace(
             default,

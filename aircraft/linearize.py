@@ -182,10 +182,6 @@ class Mode:
     zeta: float
 
     @property
-    def time_constant(self) -> float:
-        return math.inf if self.eigenvalue.real == 0 else 1.0 / abs(self.eigenvalue.real)
-
-    @property
     def stable(self) -> bool:
         return self.eigenvalue.real < 0.0
 

@@ -20,7 +20,6 @@ import math
 import statistics
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 from ssm.communication import neighbours
@@ -46,12 +45,9 @@ def agent_states(kind: str, m: int, comm_range: float, count: int):
             if trigger and not loop.done:
                 loop.replan(trigger)
         group = neighbours(loop.poses[:, :2], comm_range)[0]
-        if kind == "random":
-            st = loop.planning_state("bench", loop.states.maps[0], loop.states.tracks[0])
-        else:
-            st = replace(loop.planning_state("bench", loop.agent_maps[0]), self_index=0)
+        st = loop.planning_state("bench", agent=0)
         st = st.restricted_to(group) if len(group) < m else st
-        out.append((loop.planners[0], st))
+        out.append((loop.planning.planners[0], st))
     return out
 
 

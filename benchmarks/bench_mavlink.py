@@ -64,8 +64,8 @@ def _stop(proc: subprocess.Popen) -> None:
 def _mission():
     import numpy as np
 
+    from flight.geo import GeoReference
     from mission.build import build_mission
-    from mission.geo import GeoReference
     from ssm.vehicle import WaypointPath
 
     geo = GeoReference(-35.363261, 149.165230, 584.0, 0.0)
@@ -120,7 +120,7 @@ def bench_serve_cpu(vehicle: str = "dubins", speed: float = 20.0) -> tuple[str, 
     with MissionClient("udpin:127.0.0.1:0", timeouts=Timeouts(heartbeat_s=20.0)) as client:
         port = client.link.local_address[1]
         serve = _start(
-            ["-m", "mission.serve", "--connect", f"udpout:127.0.0.1:{port}", "--rate", "50",
+            ["-m", "ssm", "serve", "--connect", f"udpout:127.0.0.1:{port}", "--rate", "50",
              "--vehicle", vehicle, "--speed", str(speed)]
         )
         try:

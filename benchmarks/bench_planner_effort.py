@@ -29,8 +29,8 @@ from ssm.planners.policies import (
     ReactivePlanner,
     Schedule,
     hybrid_value,
-    warm_up_kernels,
 )
+from ssm.planners.warm_up import warm_up_kernels
 
 T_START, T_END = 0.05, 0.0005
 JUDGE_INNER = Schedule(1000, T_START, T_END)  # re-plans as strong as the 10x planner's

@@ -122,10 +122,6 @@ class DubinsBatch:
     def __len__(self) -> int:
         return int(self.lengths.shape[0])
 
-    def word_names(self) -> list[str]:
-        """The word of each pair as a string."""
-        return [WORDS[w] for w in self.words]
-
     def path(self, i: int) -> DubinsPath:
         """Pair ``i`` as a :class:`DubinsPath`."""
         return DubinsPath(

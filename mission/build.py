@@ -15,7 +15,7 @@ https://mavlink.io/en/messages/common.html#mav_commands):
    leg and flares).
 
 Heights are above home (the arena ground at the local origin unless ``home_xy`` moves it);
-:class:`~mission.geo.AltitudeFrame` picks whether items carry them relative to home
+:class:`~flight.geo.AltitudeFrame` picks whether items carry them relative to home
 (MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) or as AMSL (MAV_FRAME_GLOBAL_INT).
 """
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mission.geo import AltitudeFrame, GeoReference
+from flight.geo import AltitudeFrame, GeoReference
 from mission.items import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_DO_LAND_START,

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from flight.geo import AltitudeFrame, GeoReference
 from mission.build import EndAction, MissionOptions, SpeedType, build_mission
-from mission.geo import AltitudeFrame, GeoReference
 from mission.geojson import _positions, arena_geojson, write_geojson
 from mission.mavlink_vehicle import DEFAULT_ORIGIN
 from mission.qgc_plan import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4, write_plan
@@ -511,7 +511,8 @@ def add_serve_parser(sub) -> argparse.ArgumentParser:
 
 
 def run_serve(args: argparse.Namespace) -> int:
-    """``ssm serve``: runs until stopped (or ``--duration``); 2 on bad input."""
+    """``ssm serve``: runs until stopped (or ``--duration``); 2 on bad input. The vehicle
+    comes from the composition root (``args.make_vehicle``, set by the CLI)."""
     from mission.serve import serve
 
-    return serve(args)
+    return serve(args, args.make_vehicle)

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from mission.geo import GeoReference
+from flight.geo import GeoReference
 from ssm.vehicle import WaypointPath
 
 _DECIMALS = 7

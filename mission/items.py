@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from mission.geo import check_lat_lon
+from flight.geo import check_lat_lon
 
 # --- MAVLink constants (common.xml) used by this package ---------------------------------
 # Spelled out so that the data model does not import a dialect; tests check them against

@@ -4,7 +4,7 @@
 
 * **Positions.** Every GLOBAL_POSITION_INT from the autopilot (latitude, longitude, ground
   velocity, ``time_boot_ms``) is turned into the arena's local frame with the scenario's
-  :class:`~mission.geo.GeoReference`; the course is that of the ground velocity (the
+  :class:`~flight.geo.GeoReference`; the course is that of the ground velocity (the
   autopilot's heading when it is nearly still). A link listener keeps them coming while the
   mission client waits for its own replies.
 * **Clock.** ``advance(dt)`` returns when the *autopilot's* clock (``time_boot_ms``) has run
@@ -50,10 +50,10 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.geo import AltitudeFrame, GeoReference
 from flight.route_check import segment_distance
 from mission.build import EndAction, MissionOptions, build_mission
 from mission.firmware import Firmware
-from mission.geo import AltitudeFrame, GeoReference
 from mission.protocol import MissionClient, MissionError, Timeouts, VehicleId
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
 

@@ -22,7 +22,7 @@ A client that runs on this clock (as :class:`~mission.mavlink_vehicle.MavlinkVeh
 then runs ``speedup`` times faster too, as with ArduPilot's ``--speedup``.
 
 **Frames.** The simulation runs in the arena's local frame (x east, y north, origin at the
-south-west corner) placed on the Earth by ``geo`` (:class:`~mission.geo.GeoReference`); home
+south-west corner) placed on the Earth by ``geo`` (:class:`~flight.geo.GeoReference`); home
 is the start position at ground level (``geo.alt_amsl``). Headings go out as compass angles.
 
 **Missions.** Item 0 is home and is not flown (ArduPilot's convention, and what QGC WPL files
@@ -32,9 +32,10 @@ turns onto the next leg smoothly; a NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH or NA
 path (the last two at home; our aircraft orbit there rather than land); NAV_TAKEOFF counts as
 reached at once (the Dubins vehicle flies at one height) and DO_* items are skipped.
 
-**Vehicles.** ``--vehicle KIND[:ARG]`` picks a factory from :data:`VEHICLE_FACTORIES`
-(``dubins`` and ``jsbsim:MODEL``; more with :func:`register_vehicle`). A factory gets the argument and the :class:`ServeConfig` and
-returns an :class:`ssm.vehicle.Vehicle`; optional attributes ``height_m``, ``roll``,
+**Vehicles.** ``--vehicle KIND[:ARG]`` (``dubins`` or ``jsbsim:MODEL``) is built by the
+composition root, :func:`ssm.build.serve_vehicle` (as ``ssm run``'s vehicles are), which
+``ssm serve`` (``python -m ssm serve``) hands to :func:`serve`; it gets the argument and the
+:class:`ServeConfig` and returns an :class:`ssm.vehicle.Vehicle`; optional attributes ``height_m``, ``roll``,
 ``pitch``, ``airspeed`` and ``climb_rate`` (SI units) are reported when the vehicle has them.
 """
 
@@ -51,8 +52,8 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.geo import AltitudeFrame, GeoReference
 from mission.firmware import Firmware, reposition_problem
-from mission.geo import AltitudeFrame, GeoReference
 from mission.items import (
     GLOBAL_FRAMES,
     MAV_CMD_NAV_LAND,
@@ -149,47 +150,7 @@ class ServeConfig:
                 raise ValueError(f"serve {name} = {v!r} is not allowed; allowed: a finite number")
 
 
-VehicleFactory = Callable[[str, ServeConfig], Vehicle]
-VEHICLE_FACTORIES: dict[str, VehicleFactory] = {}
-
-
-def register_vehicle(kind: str, factory: VehicleFactory) -> None:
-    """Make ``--vehicle KIND[:ARG]`` build its vehicle with ``factory(ARG, config)``."""
-    VEHICLE_FACTORIES[kind] = factory
-
-
-def _dubins(arg: str, cfg: ServeConfig) -> Vehicle:
-    from flight.dubins_vehicle import DubinsVehicle
-
-    if arg:
-        raise ValueError(f"--vehicle dubins takes no argument; got 'dubins:{arg}'")
-    return DubinsVehicle(cfg.speed, cfg.turn_radius)
-
-
-register_vehicle("dubins", _dubins)
-
-
-def _jsbsim(arg: str, cfg: ServeConfig) -> Vehicle:
-    from aircraft.jsbsim_vehicle import JSBSimVehicle
-    from aircraft.models import get_spec
-
-    try:
-        get_spec(arg)
-    except ValueError as e:
-        raise ValueError(f"--vehicle 'jsbsim:{arg}': {e}") from None
-    return JSBSimVehicle(arg, cfg.speed, cfg.height_m, geo=cfg.geo)
-
-
-register_vehicle("jsbsim", _jsbsim)
-
-
-def make_vehicle(spec: str, cfg: ServeConfig) -> Vehicle:
-    """The vehicle ``spec`` (``KIND[:ARG]``) names; a one-line ValueError if unknown."""
-    kind, _, arg = spec.partition(":")
-    if kind not in VEHICLE_FACTORIES:
-        known = ", ".join(sorted(VEHICLE_FACTORIES))
-        raise ValueError(f"--vehicle {spec!r} is not available; available: {known}")
-    return VEHICLE_FACTORIES[kind](arg, cfg)
+VehicleFactory = Callable[[str, ServeConfig], Vehicle]  # (--vehicle, config) -> Vehicle
 
 
 def compass_deg(course_local: float, geo: GeoReference) -> float:
@@ -758,7 +719,7 @@ def _i16(v: float) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``ssm serve`` (also ``python -m mission.serve``)."""
+    """The options of ``ssm serve``."""
     p.add_argument(
         "--vehicle",
         default="dubins",
@@ -861,8 +822,9 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
     )
 
 
-def serve(args: argparse.Namespace) -> int:
-    """Run ``ssm serve`` with parsed arguments; exit code 0, or 2 on bad input."""
+def serve(args: argparse.Namespace, make_vehicle: VehicleFactory) -> int:
+    """Run ``ssm serve`` with parsed arguments and the composition root's vehicle factory;
+    exit code 0, or 2 on bad input."""
     try:
         parse_connection(args.connect)
         cfg = config_from_args(args)
@@ -888,13 +850,3 @@ def serve(args: argparse.Namespace) -> int:
         flush=True,
     )
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m mission.serve", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    return serve(p.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -60,11 +60,39 @@ def _jsbsim_vehicles(scenario: Scenario) -> list[Vehicle]:
 
     a = scenario.agents
     try:
+        # the planners plan at the measured steady turn: measured only when they do
+        p = scenario.planner
+        turn = (_measured_turn(a.vehicle_arg, a.speed)
+                if p.path_model == "vehicle" and p.path_radius is None else None)
         return [JSBSimVehicle(a.vehicle_arg, a.speed, wind=a.wind, turbulence=a.turbulence,
-                              seed=scenario.seed * 1000 + i) for i in range(a.count)]
+                              seed=scenario.seed * 1000 + i, turn_radius=turn)
+                for i in range(a.count)]
     except TrimError as exc:
         raise ConfigError(f"agents.speed = {a.speed} with agents.vehicle = '{a.vehicle}': "
                           f"{exc}") from None
+
+
+def serve_vehicle(spec: str, cfg):
+    """The vehicle ``ssm serve --vehicle KIND[:ARG]`` flies (``cfg``: its
+    :class:`mission.serve.ServeConfig`): ``dubins`` at its speed and turn radius, or
+    ``jsbsim:MODEL`` at its speed, height and georeference; a one-line ValueError else."""
+    kind, _, arg = spec.partition(":")
+    if kind == "dubins":
+        from flight.dubins_vehicle import DubinsVehicle
+
+        if arg:
+            raise ValueError(f"--vehicle dubins takes no argument; got 'dubins:{arg}'")
+        return DubinsVehicle(cfg.speed, cfg.turn_radius)
+    if kind == "jsbsim":
+        from aircraft.jsbsim_vehicle import JSBSimVehicle
+        from aircraft.models import get_spec
+
+        try:
+            get_spec(arg)
+        except ValueError as e:
+            raise ValueError(f"--vehicle 'jsbsim:{arg}': {e}") from None
+        return JSBSimVehicle(arg, cfg.speed, cfg.height_m, geo=cfg.geo)
+    raise ValueError(f"--vehicle {spec!r} is not available; available: dubins, jsbsim:MODEL")
 
 
 DEFAULT_BANK_LIMIT_DEG = 45.0  # a fixed wing's bank limit when no aircraft names one
@@ -274,22 +302,14 @@ def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:
 
 
 def planning_turn_radius(scenario: Scenario) -> float:
-    """The turning radius the planners plan their routes at (m; 0: the agile path model):
-    planner.path_radius if given, else the vehicle's minimum turning radius, from the same
-    source as ``ssm fly`` (a Dubins vehicle's agents.turn_radius, a JSBSim aircraft's
-    measured steady turn at agents.speed). Planning wider turns, to leave the guidance room,
-    measured worse (D63)."""
-    p = scenario.planner
-    if p.path_model != "vehicle":
-        return 0.0
-    if p.path_radius is not None:
-        return float(p.path_radius)
+    """The turning radius the planners plan their routes at (m; 0: the agile path model),
+    :func:`ssm.planners.planning_turn_radius` with a JSBSim aircraft's measured steady turn
+    at agents.speed (the same source as ``ssm fly``)."""
+    from ssm.planners import planning_turn_radius as resolve
+
     a = scenario.agents
-    if a.vehicle_kind == "jsbsim":
-        return _measured_turn(a.vehicle_arg, a.speed)
-    if a.vehicle_kind == "dubins":
-        return a.turn_radius
-    return 0.0  # a vehicle that turns on the spot: its own path model is the agile one
+    return resolve(scenario, lambda: _measured_turn(a.vehicle_arg, a.speed)
+                   if a.vehicle_kind == "jsbsim" else a.turn_radius)
 
 
 def flyability_warnings(scenario: Scenario) -> list[str]:

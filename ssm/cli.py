@@ -100,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     planners.set_defaults(func=cmd_planners)
 
     from flight.fly_command import add_fly_parser  # the flight side owns its command
-    from ssm.build import fly_vehicle  # ... and flies what the composition root builds
+    from ssm.build import fly_vehicle, serve_vehicle  # ... what the composition root builds
 
     add_fly_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
 
@@ -111,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     from mission.commands import add_export_parser, add_serve_parser  # the MAVLink side's
 
     add_export_parser(sub).set_defaults(resolve_vehicle=fly_vehicle)
-    add_serve_parser(sub)
+    add_serve_parser(sub).set_defaults(make_vehicle=serve_vehicle)
     from mission.vehicle_commands import add_vehicle_parsers
 
     add_vehicle_parsers(sub)
@@ -138,8 +138,8 @@ def run_folder_name(scenario) -> str:
 
 def cmd_run(args) -> int:
     from ssm.build import flyability_warnings, make_vehicles
+    from ssm.run import run_mission
     from ssm.scenario import load_scenario
-    from ssm.simulation import run_mission
 
     scenario = load_scenario(args.scenario, _overrides(args))
     vehicles = make_vehicles(scenario)

@@ -18,7 +18,7 @@ from matplotlib.patches import Rectangle
 from ssm.grid import Grid
 
 if TYPE_CHECKING:
-    from ssm.simulation import MissionResult, Snapshot
+    from ssm.results import MissionResult, Snapshot
 
 
 def draw_arena(ax, snap: Snapshot, grid: Grid, title: str = "") -> None:

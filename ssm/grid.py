@@ -203,6 +203,13 @@ class Grid:
         b = self.centres_ij(centres)[None, :, :]
         return (np.abs(a - b).max(axis=2) <= self.k).any(axis=1)
 
+    def detecting_agent(self, cell: int, centres: np.ndarray) -> int:
+        """The first agent whose footprint contains ``cell`` (-1 if none); ``centres`` are
+        the agents' footprint centres (centre codes, :meth:`sensing_centres`)."""
+        hits = np.flatnonzero(np.all(np.abs(self.centres_ij(centres) - self.ij(cell)) <= self.k,
+                                     axis=1))
+        return int(hits[0]) if len(hits) else -1
+
     @cached_property
     def search_cells(self) -> np.ndarray:
         """C_s: the centres of the footprint-sized blocks that tile the grid (section 3.2.2);

@@ -21,10 +21,6 @@ class SensorModel:
     false_positive: float = 0.0  # p(1|0) per target per step
     false_negative: float = 0.0  # p(0|1) per target per step
 
-    @property
-    def perfect(self) -> bool:
-        return self.false_positive == 0.0 and self.false_negative == 0.0
-
     def measure(
         self,
         target_cells: np.ndarray,

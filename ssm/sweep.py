@@ -45,8 +45,8 @@ def run_case(task: CaseTask) -> ResultRow:
 
     from ssm.build import make_vehicles
     from ssm.planners.fixed_pattern import InfeasiblePattern
+    from ssm.run import run_mission
     from ssm.scenario import apply_overrides, scenario_from_dict
-    from ssm.simulation import run_mission
 
     try:
         doc = apply_overrides(task.scenario, {"output.figures": False, "output.trace": False})

@@ -125,6 +125,11 @@ class Vehicle(Protocol):
     def state(self) -> VehicleState: ...
 
 
+def turn_radius_of(vehicle: Vehicle) -> float:
+    """A vehicle's minimum turning radius (m; 0 if it turns on the spot or does not say)."""
+    return float(getattr(vehicle, "turn_radius", 0.0))
+
+
 @runtime_checkable
 class Forecasting(Protocol):
     """A vehicle that can say where its current plan will take it: ``forecast(dt, steps)``
@@ -140,6 +145,8 @@ class Forecasting(Protocol):
 class KinematicVehicle:
     """The thesis's vehicle (section 3.2.1): no inertia, it moves along the straight
     segments of its path at the path's speed and holds position at the path's end."""
+
+    turn_radius = 0.0  # it turns on the spot
 
     def __init__(self, speed: float) -> None:
         if not (math.isfinite(speed) and speed > 0):

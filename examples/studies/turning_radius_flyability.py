@@ -24,8 +24,8 @@ import numpy as np
 
 from flight.flyability import assess, load_input
 from ssm.build import fly_vehicle, make_vehicles
+from ssm.run import run_mission
 from ssm.scenario import load_scenario
-from ssm.simulation import run_mission
 
 ROOT = Path(__file__).resolve().parents[2]
 RADII = (0.0, 5.0, 10.0, 20.0, 40.0, 80.0)

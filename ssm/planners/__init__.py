@@ -34,7 +34,7 @@ __all__ = [
 class PlannerSpec:
     name: str
     summary: str
-    factory: Callable[..., Planner]  # (scenario, grid, rng) -> Planner
+    factory: Callable[..., Planner]  # (scenario, grid, rng, turn_radius) -> Planner
     schema: dict[str, Field] = field(default_factory=dict)
     check: Callable[[dict], None] | None = None  # rules tying several [planner] keys
     single_agent: bool = False  # plans for one UAV only (chapters 4 and 5)
@@ -105,30 +105,56 @@ def _params(scenario) -> dict:
     return dict(scenario.planner.params)
 
 
-def _turn_radius(scenario) -> float:
-    """The vehicle path model's turning radius (0: agile), resolved by the composition
-    root (a JSBSim aircraft's is measured)."""
-    from ssm.build import planning_turn_radius
+def planning_turn_radius(scenario, vehicle_turn: Callable[[], float]) -> float:
+    """The turning radius the planners plan their routes at (m; 0: the agile path model):
+    planner.path_radius if given, else the turning radius of the vehicle that flies them (a
+    Dubins vehicle's agents.turn_radius, a JSBSim aircraft's measured steady turn at
+    agents.speed, the same source as ``ssm fly``). A vehicle that turns on the spot, or an
+    autopilot over MAVLink, plans agile. Planning wider turns, to leave the guidance room,
+    measured worse (D63). ``vehicle_turn()`` gives the vehicle's radius, asked only when
+    the planners plan at it."""
+    p = scenario.planner
+    if p.path_model != "vehicle":
+        return 0.0
+    if p.path_radius is not None:
+        return float(p.path_radius)
+    if scenario.agents.vehicle_kind in ("dubins", "jsbsim"):
+        return float(vehicle_turn())
+    return 0.0
 
-    return planning_turn_radius(scenario)
+
+def _scenario_turn_radius(scenario) -> float:
+    """:func:`planning_turn_radius` from the scenario alone (a JSBSim aircraft's turn is
+    measured by the composition root, :func:`ssm.build.planning_turn_radius`)."""
+    a = scenario.agents
+
+    def vehicle_turn() -> float:
+        if a.vehicle_kind != "dubins":
+            raise ConfigError(
+                f"agents.vehicle = '{a.vehicle}' plans at the aircraft's measured turn: give "
+                "make_planner its turn_radius (ssm.build.planning_turn_radius) or set "
+                "planner.path_radius")
+        return a.turn_radius
+
+    return planning_turn_radius(scenario, vehicle_turn)
 
 
-def _fsoa(scenario, grid, rng):
+def _fsoa(scenario, grid, rng, turn_radius):
     from ssm.planners.policies import FSOAPlanner
 
     return FSOAPlanner(_schedule(_params(scenario)), scenario.belief.loss_threshold, rng,
-                       turn_radius=_turn_radius(scenario))
+                       turn_radius=turn_radius)
 
 
-def _reactive(scenario, grid, rng):
+def _reactive(scenario, grid, rng, turn_radius):
     from ssm.planners.policies import ReactivePlanner
 
     p = _params(scenario)
     return ReactivePlanner(_schedule(p), scenario.belief.loss_threshold, rng, p["samples"],
-                           turn_radius=_turn_radius(scenario))
+                           turn_radius=turn_radius)
 
 
-def _hybrid(scenario, grid, rng):
+def _hybrid(scenario, grid, rng, turn_radius):
     from ssm.planners.policies import HybridPlanner, Schedule
 
     p = _params(scenario)
@@ -137,7 +163,7 @@ def _hybrid(scenario, grid, rng):
     inner = Schedule(p["inner_iterations"], p["t_start"], p["t_end"])
     return HybridPlanner(_schedule(p), scenario.belief.loss_threshold, rng, levels,
                          tuple(samples), inner, p["estimator"], p["start_iterations"],
-                         turn_radius=_turn_radius(scenario))
+                         turn_radius=turn_radius)
 
 
 # The team planners plan for either kind of target; their annealing effort and temperature
@@ -170,7 +196,7 @@ def _team_schedules(scenario):
     return schedule, Schedule(alone, schedule.t_start, schedule.t_end)
 
 
-def _cooperative(scenario, grid, rng):
+def _cooperative(scenario, grid, rng, turn_radius):
     p = _params(scenario)
     schedule, independent = _team_schedules(scenario)
     restarts = p["restarts"] or _RESTARTS[scenario.targets.kind]
@@ -180,39 +206,39 @@ def _cooperative(scenario, grid, rng):
 
         return JointDynamicPlanner(schedule, rng, p["warm_start"], independent,
                                    p["independent_start"], restarts,
-                                   turn_radius=_turn_radius(scenario))
+                                   turn_radius=turn_radius)
     from ssm.planners.cooperative import CooperativePlanner
 
     return CooperativePlanner(schedule, scenario.belief.loss_threshold, rng, p["samples"],
                               p["independent_start"], p["warm_start"], independent, restarts,
-                              turn_radius=_turn_radius(scenario))
+                              turn_radius=turn_radius)
 
 
-def _noncooperative(scenario, grid, rng):
+def _noncooperative(scenario, grid, rng, turn_radius):
     from ssm.planners.cooperative import NonCooperativePlanner
 
     schedule, _ = _team_schedules(scenario)
     if scenario.targets.kind == "evasive":
         from ssm.planners.dynamic import DynamicPlanner
 
-        r = _turn_radius(scenario)
-        return NonCooperativePlanner(lambda: DynamicPlanner(schedule, rng, turn_radius=r),
+        return NonCooperativePlanner(
+            lambda: DynamicPlanner(schedule, rng, turn_radius=turn_radius),
                                      own_only=False)
     from ssm.planners.policies import ReactivePlanner
 
     p = _params(scenario)
-    thr, r = scenario.belief.loss_threshold, _turn_radius(scenario)
+    thr = scenario.belief.loss_threshold
     return NonCooperativePlanner(lambda: ReactivePlanner(schedule, thr, rng, p["samples"],
-                                                         turn_radius=r))
+                                                         turn_radius=turn_radius))
 
 
-def _dynamic(scenario, grid, rng):
+def _dynamic(scenario, grid, rng, turn_radius):
     from ssm.planners.dynamic import DynamicPlanner
 
-    return DynamicPlanner(_schedule(_params(scenario)), rng, turn_radius=_turn_radius(scenario))
+    return DynamicPlanner(_schedule(_params(scenario)), rng, turn_radius=turn_radius)
 
 
-def _fixed_pattern(scenario, grid, rng):
+def _fixed_pattern(scenario, grid, rng, turn_radius):
     from ssm.planners.fixed_pattern import FixedPatternPlanner
 
     return FixedPatternPlanner.for_scenario(scenario, grid)  # InfeasiblePattern if none exists
@@ -222,12 +248,12 @@ PLANNERS: dict[str, PlannerSpec] = {
     "greedy": PlannerSpec(
         "greedy",
         "baseline: head for the search/monitoring cell with the largest expected gain per second",
-        lambda scenario, grid, rng: GreedyPlanner(),
+        lambda scenario, grid, rng, turn_radius: GreedyPlanner(),
     ),
     "lawnmower": PlannerSpec(
         "lawnmower",
         "baseline: back-and-forth sweep over the search cells, ignoring beliefs",
-        lambda scenario, grid, rng: LawnmowerPlanner(grid),
+        lambda scenario, grid, rng, turn_radius: LawnmowerPlanner(grid),
     ),
     "fsoa": PlannerSpec(
         "fsoa",
@@ -369,10 +395,15 @@ COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dyna
 TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 
 
-def make_planner(scenario, grid: Grid, rng: np.random.Generator) -> Planner:
+def make_planner(scenario, grid: Grid, rng: np.random.Generator,
+                 turn_radius: float | None = None) -> Planner:
+    """The scenario's planner; ``turn_radius``: the vehicle path model's radius,
+    :func:`planning_turn_radius` (default: from the scenario alone)."""
     planner_schema(scenario.planner.name)
     if scenario.planner.name in COMPILED:
-        from ssm.planners.policies import warm_up_kernels
+        from ssm.planners.warm_up import warm_up_kernels
 
         warm_up_kernels(scenario.targets.kind)  # not inside the first plan's planning time
-    return PLANNERS[scenario.planner.name].factory(scenario, grid, rng)
+    if turn_radius is None:
+        turn_radius = _scenario_turn_radius(scenario)
+    return PLANNERS[scenario.planner.name].factory(scenario, grid, rng, turn_radius)

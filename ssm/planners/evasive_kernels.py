@@ -208,7 +208,7 @@ def _accept(v, rule):
         return True
     if rule[_DRAWN] == 0.0:
         _draw(rule)
-    return rule[_U] <= math.exp(-(rule[_V_CUR] - v) / rule[_TEMP])
+    return kernels.downhill_accepted(v, rule[_V_CUR], rule[_TEMP], rule[_U])
 
 
 @kernel

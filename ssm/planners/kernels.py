@@ -967,7 +967,7 @@ def copy_plan(dst, n_dst, src, n_src):
 @kernel
 def temperature(t_start, t_end, it, iterations):
     """The geometric schedule of Algorithm 5: t_start at the first iteration, t_end at the
-    last."""
+    last (the one schedule of every annealing loop)."""
     return t_start * (t_end / t_start) ** (it / max(iterations - 1, 1))
 
 
@@ -981,7 +981,15 @@ def uniform():
 def accept(v, v_cur, k_b, temp):
     """Algorithm 5's acceptance test (maximising): always uphill, else with probability
     exp(-(v_cur - v) / (k_B T))."""
-    return v >= v_cur or uniform() <= math.exp(-(v_cur - v) / (k_b * temp))
+    return v >= v_cur or downhill_accepted(v, v_cur, k_b * temp, uniform())
+
+
+@kernel
+def downhill_accepted(v, v_cur, kt, u):
+    """Algorithm 5's test of a downhill value v against v_cur at k_B T = ``kt``, given its
+    uniform ``u`` (drawn only for a downhill candidate): u <= exp(-(v_cur - v) / kt). The
+    one acceptance formula of every annealing loop (compiled, evasive, Python)."""
+    return u <= math.exp(-(v_cur - v) / kt)
 
 
 @kernel

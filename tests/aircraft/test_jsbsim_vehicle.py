@@ -58,7 +58,7 @@ def test_local_frame_matches_exact_geodetic_transform(vehicle: JSBSimVehicle) ->
     vehicle.advance(20.0)
     arr = vehicle.log_array()
     st = vehicle.state
-    # the loop's tangent-plane position vs the exact transform (mission.geo, pymap3d)
+    # the loop's tangent-plane position vs the exact transform (flight.geo, pymap3d)
     assert arr[-1, 1] == pytest.approx(st.x, abs=0.5)
     assert arr[-1, 2] == pytest.approx(st.y, abs=0.5)
 

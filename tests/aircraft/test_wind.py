@@ -109,8 +109,8 @@ def test_a_chapter4_mission_completes_in_0_6_v_wind_from_any_direction_in_turbul
     """The target of issue 44: steady wind of 0.6 V from eight directions, moderate
     turbulence, the scaled case study of examples/chapter4_aerosonde.toml for 300 s."""
     from ssm.build import make_vehicles
+    from ssm.run import run_mission
     from ssm.scenario import load_scenario
-    from ssm.simulation import run_mission
 
     for k in range(8):
         d = k * math.pi / 4

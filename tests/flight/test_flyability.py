@@ -17,8 +17,8 @@ from flight.flyability import assess, load_input, sampling
 from flight.refly import fly_windows
 from ssm.build import fly_vehicle, make_vehicles
 from ssm.cli import main
+from ssm.run import run_mission
 from ssm.scenario import load_scenario
-from ssm.simulation import run_mission
 from ssm.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]

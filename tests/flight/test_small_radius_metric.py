@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from ssm.build import make_vehicles
+from ssm.run import run_mission
 from ssm.scenario import load_scenario
-from ssm.simulation import run_mission
 from ssm.stats import mean_ci
 
 ROOT = Path(__file__).resolve().parents[2]

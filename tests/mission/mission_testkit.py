@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from flight.geo import GeoReference
 from mission.build import build_mission
-from mission.geo import GeoReference
 from mission.items import Mission
 from ssm.vehicle import WaypointPath
 
@@ -197,10 +197,10 @@ class ScriptedVehicle:
 
 
 def start_serve(connect: str, *extra: str, duration: float = 60.0) -> subprocess.Popen:
-    """``ssm serve`` (``python -m mission.serve``) in its own process, stopped by the
+    """``ssm serve`` (``python -m ssm serve``) in its own process, stopped by the
     caller with :func:`stop_process`; ``proc.ready_port`` is the port it bound."""
     proc, line = start_process(
-        ["-m", "mission.serve", "--connect", connect, "--duration", str(duration), *extra]
+        ["-m", "ssm", "serve", "--connect", connect, "--duration", str(duration), *extra]
     )
     proc.ready_port = int(line.split()[2])  # type: ignore[attr-defined]
     return proc

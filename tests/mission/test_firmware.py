@@ -12,9 +12,9 @@ import pytest
 from mission_testkit import GEO, LOCALHOST, hundred_item_mission, start_serve, stop_process
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.geo import AltitudeFrame
 from mission import firmware as fw
 from mission.build import EndAction, MissionOptions, build_mission
-from mission.geo import AltitudeFrame
 from mission.items import Mission, MissionItem
 from mission.protocol import MissionClient, MissionRejected, Timeouts
 from ssm.vehicle import WaypointPath

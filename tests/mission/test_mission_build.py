@@ -9,8 +9,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 import mission.items as mi
+from flight.geo import AltitudeFrame, GeoReference
 from mission.build import EndAction, MissionOptions, SpeedType, build_mission
-from mission.geo import AltitudeFrame, GeoReference
 from mission.items import Mission, MissionItem, decode_xy, encode_xy, make_home_item
 from ssm.vehicle import WaypointPath
 

@@ -27,8 +27,8 @@ def _cli(*argv: str) -> int:
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
+    from ssm.run import run_mission
     from ssm.scenario import load_scenario
-    from ssm.simulation import run_mission
 
     out = tmp_path_factory.mktemp("run")
     sc = load_scenario(

@@ -11,8 +11,8 @@ import pytest
 from mission_testkit import GEO, hundred_item_mission
 from pymavlink import mavwp
 
+from flight.geo import AltitudeFrame
 from mission.build import EndAction, MissionOptions, build_mission
-from mission.geo import AltitudeFrame
 from mission.geojson import arena_geojson, write_geojson
 from mission.items import Mission
 from mission.qgc_plan import mission_from_plan, plan_document, read_plan, validate_plan, write_plan

@@ -24,9 +24,9 @@ from mission_testkit import (
 )
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from flight.geo import GeoReference
 from mission.build import MissionOptions, build_mission
 from mission.firmware import ardupilot_readback
-from mission.geo import GeoReference
 from mission.link import MavLink
 from mission.mavlink_vehicle import DEFAULT_ORIGIN, MavlinkVehicle, connection_for_agent
 from mission.protocol import MissionClient, Timeouts, VehicleId
@@ -255,7 +255,7 @@ def test_serve_bad_input_is_one_line():
         (["--start", "1,2"], "--start = '1,2' is not allowed"),
     ):
         r = subprocess.run(
-            [sys.executable, "-m", "mission.serve", "--duration", "1", *extra],
+            [sys.executable, "-m", "ssm", "serve", "--duration", "1", *extra],
             cwd=REPO,
             capture_output=True,
             text=True,
@@ -357,8 +357,9 @@ def test_connection_for_agent():
 
 def test_chapter4_mission_over_mavlink_matches_the_in_process_dubins_vehicle():
     from ssm.build import make_vehicles
+    from ssm.run import run_mission
     from ssm.scenario import load_scenario
-    from ssm.simulation import initial_agents, mission_rngs, run_mission
+    from ssm.simulation import initial_agents, mission_rngs
 
     ref, got = [], []
     for seed in (1, 2, 3, 4):

@@ -97,7 +97,7 @@ def test_status_telemetry_a_ground_station_expects(gcs):
     g = got["GPS_RAW_INT"][-1]
     assert g.fix_type == mavlink2.GPS_FIX_TYPE_3D_FIX and g.satellites_visible >= 6
     h = got["HOME_POSITION"][-1]
-    from mission.geo import GeoReference
+    from flight.geo import GeoReference
 
     lat, lon, alt = GeoReference(47.397742, 8.545594, 488.0).to_geodetic(100.0, 50.0, 0.0)
     assert (h.latitude, h.longitude, h.altitude) == (round(lat * 1e7), round(lon * 1e7),

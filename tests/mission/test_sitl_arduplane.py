@@ -15,10 +15,10 @@ from sitl_kit import ArduPlaneSITL, requires_sitl
 
 from flight.flyability import load_input
 from flight.flyability_metrics import Tolerances, agent_metrics
+from flight.geo import AltitudeFrame, GeoReference
 from flight.refly import Samples, fly_planned
 from mission import firmware as fw
 from mission.build import EndAction, MissionOptions, build_mission
-from mission.geo import AltitudeFrame, GeoReference
 from mission.items import Mission, MissionItem
 from mission.protocol import MissionClient, MissionRejected, Timeouts
 from ssm.vehicle import WaypointPath
@@ -149,8 +149,8 @@ def _scenario(tmp_path, mode: str, sitl: ArduPlaneSITL):
 @pytest.mark.parametrize("mode", ["mission", "guided"])
 def test_the_closed_loop_flies_arduplane_sitl(tmp_path, sitl, mode):
     from ssm.build import make_vehicles
+    from ssm.run import run_mission
     from ssm.scenario import load_scenario
-    from ssm.simulation import run_mission
 
     s = load_scenario(_scenario(tmp_path, mode, sitl),
                       {"time.duration": 160.0, "output.figures": False,

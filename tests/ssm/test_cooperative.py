@@ -368,26 +368,27 @@ def team_loop(comm_range: float, planner: str = "cooperative", seed: int = 2,
 
 
 def test_full_communication_every_agent_holds_the_pseudo_state_and_shares_the_plan():
-    from ssm.team_loop import TeamMissionLoop
+    from ssm.team import TeamPlanning
 
     loop = run_to_end(team_loop(math.inf))
-    assert isinstance(loop, TeamMissionLoop)
-    assert loop.states.maps[0] is loop.states.maps[2] is loop.states.pseudo_maps
+    assert isinstance(loop.planning, TeamPlanning)
+    states = loop.targets.states
+    assert states.maps[0] is states.maps[2] is states.pseudo_maps
     assert loop.plan.info["shared"] == [False, True, True]  # computed once, same for all
     assert loop.plan.info["groups"] == [[0, 1, 2]] * 3
     assert loop.plan.info["planned"] == [0, 1, 2]  # every agent replans at every round
-    digests = {p.previous.digest() for p in loop.planners}
+    digests = {p.previous.digest() for p in loop.planning.planners}
     assert len(digests) == 1  # every agent remembers the joint plan it flies a part of
 
 
 def test_sharing_a_joint_plan_changes_nothing_against_every_agent_computing_it():
     shared = run_to_end(team_loop(math.inf, seed=5, duration=20.0))
     alone = team_loop(math.inf, seed=5, duration=20.0)
-    for p in alone.planners:
+    for p in alone.planning.planners:
         p.memo_key = lambda state: None  # no sharing: each agent computes its own plan
     run_to_end(alone)
     assert alone.plan.info["shared"] == [False, False, False]
-    np.testing.assert_array_equal(shared.reward_hist, alone.reward_hist)
+    np.testing.assert_array_equal(shared.targets.reward_hist, alone.targets.reward_hist)
     np.testing.assert_array_equal(shared.track_hist, alone.track_hist)
     for a, b in zip(shared.plan.paths, alone.plan.paths):
         np.testing.assert_array_equal(a.points, b.points)
@@ -401,12 +402,12 @@ def test_limited_range_states_diverge_and_the_reward_is_the_pseudo_agents():
         trigger = loop.step()
         if trigger and not loop.done:
             loop.replan(trigger)
-        own = [t.known.copy() for t in loop.states.tracks]
-        diverged |= any(not np.array_equal(k, loop.states.pseudo_tracks.known) for k in own)
-        assert loop.tracks is loop.states.pseudo_tracks
-        assert loop.reward_hist[loop.step_index] == pytest.approx(loop.tracks.reward())
+        own = [t.known.copy() for t in loop.targets.states.tracks]
+        diverged |= any(not np.array_equal(k, loop.targets.states.pseudo_tracks.known) for k in own)
+        assert loop.targets.tracks is loop.targets.states.pseudo_tracks
+        assert loop.targets.reward_hist[loop.step_index] == pytest.approx(loop.targets.tracks.reward())
     assert diverged
-    assert not np.allclose(loop.states.maps[0].p, loop.states.maps[1].p)
+    assert not np.allclose(loop.targets.states.maps[0].p, loop.targets.states.maps[1].p)
 
 
 def test_limited_range_each_agent_replans_on_its_own_state():
@@ -419,14 +420,14 @@ def test_limited_range_each_agent_replans_on_its_own_state():
     last = np.zeros(3)
     partial = pseudo_only = 0
     while not loop.done:
-        before = [t.known.copy() for t in loop.states.tracks]
-        pseudo_before = loop.states.pseudo_tracks.known.copy()
+        before = [t.known.copy() for t in loop.targets.states.tracks]
+        pseudo_before = loop.targets.states.pseudo_tracks.known.copy()
         paths = list(loop.plan.paths)
         trigger = loop.step()
         t = loop.time
-        expected = [a for a, tr in enumerate(loop.states.tracks)
+        expected = [a for a, tr in enumerate(loop.targets.states.tracks)
                     if (tr.known != before[a]).any() or t - last[a] >= 5.0 - 1e-9]
-        pseudo_changed = (loop.states.pseudo_tracks.known != pseudo_before).any()
+        pseudo_changed = (loop.targets.states.pseudo_tracks.known != pseudo_before).any()
         pseudo_only += bool(pseudo_changed and not expected)
         assert (trigger is not None) == bool(expected), (t, trigger, expected)
         if trigger and not loop.done:
@@ -452,15 +453,15 @@ def test_limited_range_non_cooperative_agents_keep_their_own_planner():
         if trigger and not loop.done:
             loop.replan(trigger)
             moved |= any(r is not None and r.index != a
-                         for a, r in enumerate(loop.agent_plans))
+                         for a, r in enumerate(loop.planning.agent_plans))
     assert moved
-    for a, planner in enumerate(loop.planners):
+    for a, planner in enumerate(loop.planning.planners):
         assert set(planner._single) == {a}
 
 
 @pytest.fixture(scope="module")
 def limited_range_run(tmp_path_factory):
-    from ssm.simulation import run_mission
+    from ssm.run import run_mission
 
     out = tmp_path_factory.mktemp("team_run")
     doc = apply_overrides(load_toml(CASE_STUDY), {
@@ -497,7 +498,7 @@ def test_a_run_replanned_agent_by_agent_is_re_flown_and_exported_per_agent(limit
 def test_team_mission_is_reproducible_from_its_seed():
     a = run_to_end(team_loop(50.0, seed=7, duration=20.0))
     b = run_to_end(team_loop(50.0, seed=7, duration=20.0))
-    np.testing.assert_array_equal(a.reward_hist, b.reward_hist)
+    np.testing.assert_array_equal(a.targets.reward_hist, b.targets.reward_hist)
     np.testing.assert_array_equal(a.track_hist, b.track_hist)
     # each round logs what the agents' planners took, in CPU and in wall time
     summary = a.summary(0.0)

@@ -13,8 +13,9 @@ from ssm.evader import ForesightEvaders
 from ssm.grid import Grid
 from ssm.occupancy import OccupancyMaps, occupancy_model, planned_cells, predicted_seen
 from ssm.report import render_report
+from ssm.run import run_mission
 from ssm.scenario import load_scenario
-from ssm.simulation import EvasiveMissionLoop, MissionLoop, run_mission
+from ssm.simulation import MissionLoop
 from ssm.store import ResultRow
 from ssm.sweep import CaseTask, run_case
 from ssm.validation import ConfigError
@@ -33,9 +34,12 @@ def scenario(planner="dynamic", **over):
     return load_scenario(CASE, base)
 
 
-def test_an_evasive_scenario_gets_the_evasive_loop():
+def test_an_evasive_scenario_gets_the_evasive_target_model():
+    from ssm.evasive_targets import EvasiveTargets
+    from ssm.team import CentralPlanning
+
     loop = MissionLoop(scenario())
-    assert isinstance(loop, EvasiveMissionLoop)
+    assert isinstance(loop.targets, EvasiveTargets) and isinstance(loop.planning, CentralPlanning)
     loop.close()
 
 
@@ -85,10 +89,10 @@ def test_the_truth_never_leaves_its_occupancy_map():
     loop = MissionLoop(scenario(**{"time.duration": 30.0, "targets.speed": 3.5}))
     loop.start()
     lam = np.arange(loop.scenario.targets.count)
-    assert loop.maps.maps[lam, loop.true_cells].all()
+    assert loop.targets.maps.maps[lam, loop.targets.true_cells].all()
     while not loop.done:
         trigger = loop.step()
-        assert loop.maps.maps[lam, loop.true_cells].all()
+        assert loop.targets.maps.maps[lam, loop.targets.true_cells].all()
         if trigger is not None:
             loop.replan(trigger)
     loop.close()

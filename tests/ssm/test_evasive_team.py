@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ssm.evasive_targets import EvasiveTargets
 from ssm.planners.dynamic import DynamicObjective, DynamicPlanner, JointDynamicPlanner
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import Schedule
 from ssm.scenario import load_scenario
-from ssm.simulation import EvasiveMissionLoop, MissionLoop
+from ssm.simulation import MissionLoop
 from ssm.vehicle import WaypointPath
 from tests.ssm._missions import run_to_end
 
@@ -31,7 +32,7 @@ def test_cooperative_pursuers_keep_less_uncertainty_than_independent_ones():
     for seed in range(1, 7):
         coop = mission("cooperative", seed)
         alone = mission("noncooperative", seed)
-        assert isinstance(coop, EvasiveMissionLoop) and len(coop.plan.paths) == 3
+        assert isinstance(coop.targets, EvasiveTargets) and len(coop.plan.paths) == 3
         diffs.append(coop.summary(0.0)["average_uncertainty"]
                      - alone.summary(0.0)["average_uncertainty"])
     d = np.array(diffs)
@@ -111,11 +112,11 @@ def test_joint_objective_of_identical_routes_is_the_single_pursuers():
 
 
 def test_limited_range_pursuers_keep_their_own_maps_and_the_pseudo_agent_scores():
-    from ssm.team_loop import TeamEvasiveMissionLoop
+    from ssm.team import TeamPlanning
 
     loop = MissionLoop(load_scenario(CASE, {**FAST, "agents.comm_range": 30.0,
                                             "time.duration": 20.0}), seed=5)
-    assert isinstance(loop, TeamEvasiveMissionLoop)
+    assert isinstance(loop.planning, TeamPlanning) and loop.targets.subjective
     loop.start()
     diverged = small = False
     while not loop.done:
@@ -123,11 +124,11 @@ def test_limited_range_pursuers_keep_their_own_maps_and_the_pseudo_agent_scores(
         if trigger and not loop.done:
             loop.replan(trigger)
             small |= any(len(g) < 3 for g in loop.plan.info["groups"])
-        own = [m.maps for m in loop.agent_maps]
-        diverged |= any(not np.array_equal(o, loop.maps.maps) for o in own)
+        own = [m.maps for m in loop.targets.agent_maps]
+        diverged |= any(not np.array_equal(o, loop.targets.maps.maps) for o in own)
         # every pursuer's map holds the pseudo agent's (it saw less, so it rules out less)
-        assert all((o | loop.maps.maps).sum() == o.sum() for o in own)
-        assert loop.reward_hist[loop.step_index] == -loop.maps.uncertainty().sum()
+        assert all((o | loop.targets.maps.maps).sum() == o.sum() for o in own)
+        assert loop.targets.reward_hist[loop.step_index] == -loop.targets.maps.uncertainty().sum()
     assert diverged
     assert small  # some pursuer planned with fewer than all
 
@@ -146,7 +147,7 @@ def test_limited_range_pursuers_replan_one_by_one_and_the_evaders_still_know_eve
         while not loop.done:
             paths = list(loop.plan.paths)
             trigger = loop.step()
-            ev = loop.evaders
+            ev = loop.targets.evaders
             s = loop.step_index - ev._t_plan
             if 1 <= s <= len(ev._pursuer):
                 actual = loop.grid.cells_at(loop.poses[:, :2])
@@ -168,13 +169,13 @@ def test_pursuers_sharing_a_joint_plan_fly_as_if_each_had_computed_it():
     over = {"planner.name": "cooperative", **FAST, "time.duration": 15.0}
     shared = run_to_end(MissionLoop(load_scenario(CASE, over), seed=6))
     alone = MissionLoop(load_scenario(CASE, over), seed=6)
-    for p in alone.planners:
+    for p in alone.planning.planners:
         p.memo_key = lambda state: None
     run_to_end(alone)
     assert shared.plan.info["shared"] == [False, True, True]
     assert alone.plan.info["shared"] == [False, False, False]
-    assert shared.planners[0].previous is not None
-    np.testing.assert_array_equal(shared.e_hist, alone.e_hist)
+    assert shared.planning.planners[0].previous is not None
+    np.testing.assert_array_equal(shared.targets.e_hist, alone.targets.e_hist)
     np.testing.assert_array_equal(shared.track_hist, alone.track_hist)
     for a, b in zip(shared.plan.paths, alone.plan.paths):
         np.testing.assert_array_equal(a.points, b.points)
@@ -200,7 +201,7 @@ def test_a_range_that_covers_the_arena_flies_the_unlimited_mission(case, planner
             if trigger and not loop.done:
                 planned = loop.replan(trigger).info["planned"]
                 replans.append((loop.step_index, trigger, planned))
-        return loop.reward_hist.copy(), replans, [p.points for p in loop.plan.paths]
+        return loop.targets.reward_hist.copy(), replans, [p.points for p in loop.plan.paths]
 
     reward_all, replans_all, paths_all = fly(1000.0)
     reward_inf, replans_inf, paths_inf = fly(math.inf)
@@ -220,8 +221,8 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
     against the joint plan it made for them (D50); a non-cooperative pursuer's own sensor
     against its own path, so a target only others see triggers nothing (D52)."""
     from ssm.communication import neighbours
+    from ssm.evasive_targets import unpredicted
     from ssm.occupancy import planned_cells, predicted_seen
-    from ssm.simulation import unpredicted
 
     loop = MissionLoop(load_scenario(CASE, {**FAST, "planner.name": planner,
                                             "agents.comm_range": 30.0,
@@ -231,10 +232,10 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
     period = loop.scenario.planner.replan_period
 
     def prediction(a):  # at pursuer a's plan, on its maps
-        r = loop.agent_plans[a]
+        r = loop.planning.agent_plans[a]
         paths = r.plan.paths if planner == "cooperative" else [r.path]
-        cells = planned_cells(grid, paths, loop.dt, loop.horizon_steps)
-        return loop.step_index, predicted_seen(loop.agent_maps[a], cells, loop.step_index)
+        cells = planned_cells(grid, paths, loop.dt, loop.targets.horizon_steps)
+        return loop.step_index, predicted_seen(loop.targets.agent_maps[a], cells, loop.step_index)
 
     loop.start()
     made = [prediction(a) for a in range(m)]
@@ -243,12 +244,12 @@ def test_limited_range_pursuers_replan_on_what_their_own_plan_did_not_predict(pl
         trigger = loop.step()
         k, cells = loop.step_index, grid.cells_at(loop.poses[:, :2])
         groups = neighbours(loop.poses[:, :2], 30.0)
-        anyone = grid.in_footprint(loop.true_cells, cells)
+        anyone = grid.in_footprint(loop.targets.true_cells, cells)
         due = set()
         for a, (k0, predicted) in enumerate(made):
-            group = grid.in_footprint(loop.true_cells, cells[list(groups[a])])
+            group = grid.in_footprint(loop.targets.true_cells, cells[list(groups[a])])
             seen = group if planner == "cooperative" else grid.in_footprint(
-                loop.true_cells, cells[a:a + 1])
+                loop.targets.true_cells, cells[a:a + 1])
             surprise = unpredicted(seen, predicted, k - k0)
             # steps that tell this rule from the next wider one: for a non-cooperative
             # pursuer its group's sightings (D50's rule for it), for a cooperative one

@@ -295,7 +295,7 @@ def two_known_targets_state() -> tuple[PlanningState, float]:
         positions=np.array([[50.0, 50.0]]), headings=np.array([0.0]),
         p_unknown=np.full(grid.n_cells, 1e-6),
         known=(KnownTarget(0, a, 0.0, 1.0), KnownTarget(1, b, 0.0, 1.0)),
-        degrade=loop.degrade,
+        degrade=loop.targets.degrade,
     )
     return state, scenario.belief.loss_threshold
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ssm.cli import main
+from ssm.run import run_mission
 from ssm.scenario import load_scenario
-from ssm.simulation import run_mission
 from ssm.vehicle import KinematicVehicle, VehicleFault
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -141,7 +141,7 @@ def test_known_prior_starts_with_every_target_known_at_its_true_cell():
 
     doc = apply_overrides(load_toml(CASE_STUDY), {"targets.prior": "known", "time.duration": 1.0})
     loop = MissionLoop(scenario_from_dict(doc), seed=4)
-    assert loop.tracks.known.all()
-    np.testing.assert_array_equal(loop.tracks.x_hat, loop.true_cells)
-    np.testing.assert_allclose(loop.maps.p.sum(axis=0), 1.0)
-    assert loop.maps.p[loop.true_cells, np.arange(len(loop.true_cells))].min() == 1.0
+    assert loop.targets.tracks.known.all()
+    np.testing.assert_array_equal(loop.targets.tracks.x_hat, loop.targets.true_cells)
+    np.testing.assert_allclose(loop.targets.maps.p.sum(axis=0), 1.0)
+    assert loop.targets.maps.p[loop.targets.true_cells, np.arange(len(loop.targets.true_cells))].min() == 1.0

@@ -17,9 +17,14 @@ from ssm.sweep import run_case, tasks_for
     ("fig4_18", ("reactive", "fsoa"), 3, "average_reward", {}),
     ("fig6_13", ("cooperative", "noncooperative"), 2, "average_reward", {}),
     ("fig5_8", ("dynamic",), 1, "average_uncertainty", {}),
+    # evasive teams under a limited range: each pursuer replans on its own view (D50, D52)
+    ("fig6_15", ("cooperative", "noncooperative"), 2, "average_uncertainty",
+     {"agents.count": 2, "targets.count": 2, "targets.speed": 1.0}),
     # the vehicle path model's own studies (issue 43): their stores replay too
     ("turning_radius_path_models", ("reactive", "fsoa"), 2, "average_reward",
      {"r_c": 20, "path": "vehicle"}),
+    # the hybrid's Python annealing loop (the shared schedule and acceptance test, D70)
+    ("turning_radius_hybrid", ("hybrid",), 1, "average_reward", {"path": "vehicle"}),
     ("turning_radius_aircraft", ("reactive",), 1, "average_reward",
      {"aircraft": "aerosonde", "path": "vehicle"}),
     # chapter 5 with a turning pursuer: the evaders' forecast and the physical centres (D65)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission.geo import AltitudeFrame, GeoReference
+from flight.geo import AltitudeFrame, GeoReference
 
 # WGS-84 (independent of pymap3d): semi-major axis and first eccentricity squared.
 A = 6378137.0

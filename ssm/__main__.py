@@ -1,0 +1,7 @@
+"""``python -m ssm``: the ``ssm`` command."""
+
+import sys
+
+from ssm.cli import main
+
+sys.exit(main())

@@ -1,0 +1,66 @@
+"""Run one mission and write its run folder (``ssm run``, the sweeps' workers)."""
+
+from __future__ import annotations
+
+import time as wallclock
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ssm.recording import write_json
+from ssm.results import MissionResult
+from ssm.scenario import Scenario
+from ssm.simulation import MissionLoop, fly_to_end
+from ssm.vehicle import Vehicle
+
+
+def run_mission(
+    scenario: Scenario,
+    *,
+    seed: int | np.random.SeedSequence | None = None,
+    vehicles: Sequence[Vehicle] | None = None,
+    out_dir: str | Path | None = None,
+    progress: bool = False,
+) -> MissionResult:
+    """Run one mission of ``scenario``; with ``out_dir`` write the run folder there.
+
+    ``vehicles`` (one per agent) default to the thesis's kinematic vehicle; the composition
+    root (:mod:`ssm.build`) makes Dubins, JSBSim or MAVLink ones. ``seed`` defaults to the
+    scenario's.
+    """
+    wall0 = wallclock.perf_counter()
+    loop = MissionLoop(scenario, seed=seed, vehicles=vehicles, out_dir=out_dir)
+    bar = _progress(loop.n_steps, progress)
+    try:
+        fly_to_end(loop, on_step=None if bar is None else lambda: bar.update(1))
+    finally:
+        if bar is not None:
+            bar.close()
+        loop.close()
+    result = loop.result(wallclock.perf_counter() - wall0)
+    out = loop.out
+    if out is not None:
+        outputs = ["events.jsonl", "summary.json"] + (["trace.csv"] if loop.trace else [])
+        if (out / "scenario.json").is_file():
+            outputs.append("scenario.json")
+        if loop.belief_log:
+            np.savez_compressed(out / "beliefs.npz",
+                                t=np.array([t for t, _ in loop.belief_log]),
+                                p_unknown=np.stack([p for _, p in loop.belief_log]))
+            outputs.append("beliefs.npz")
+        if scenario.output.figures:
+            from ssm.figures import write_mission_figures  # matplotlib only when drawing
+
+            outputs += write_mission_figures(result, loop.grid, out)
+        result.summary["outputs"] = sorted(outputs)
+        write_json(out / "summary.json", result.summary)
+    return result
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="mission", mininterval=0.5, leave=False)
