@@ -107,6 +107,11 @@ class JSBSimVehicle:
     ``turn_radius``: the turn its planners plan at (default the level-turn formula's).
     """
 
+    @property
+    def label(self) -> str:
+        """What a mission summary calls it: ``jsbsim:MODEL``."""
+        return f"jsbsim:{self.model}"
+
     def __init__(
         self,
         model: str,

@@ -41,7 +41,7 @@ def record_states(n: int, missions: int, duration: float) -> tuple[list, object]
         scenario = load_scenario(CASE, {"seed": seed, "targets.count": n,
                                         "time.duration": duration, "output.figures": False})
         loop = MissionLoop(scenario)
-        planner = loop.planning.planner
+        planner = loop.planning.planners[0]
         original = planner.plan
 
         def spy(state, original=original):

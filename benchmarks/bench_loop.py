@@ -42,7 +42,7 @@ def step_times(seeds=range(5)) -> np.ndarray:
 
 
 def mission_times(runs: int = 5) -> tuple[list[float], list[float]]:
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
     from ssm.scenario import load_scenario
 
     walls, plans = [], []
@@ -60,7 +60,7 @@ def peak_rss_mb() -> float:
     code = (
         "import resource, sys, tempfile\n"
         "from ssm.scenario import load_scenario\n"
-        "from ssm.run import run_mission\n"
+        "from ssm.runner import run_mission\n"
         f"s = load_scenario({str(CASE)!r}, {{'output.figures': False}})\n"
         "with tempfile.TemporaryDirectory() as d:\n"
         "    run_mission(s, out_dir=d)\n"

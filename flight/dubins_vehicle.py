@@ -60,6 +60,8 @@ class DubinsVehicle:
     hour at 50 Hz) for flyability reports; see :attr:`track`.
     """
 
+    label = "dubins"  # what a mission summary calls it
+
     def __init__(
         self,
         speed: float,

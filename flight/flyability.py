@@ -105,9 +105,9 @@ def _load_run(folder: Path, scenario: str | Path | None, expected: str) -> FlyIn
     summary = _read_json(folder / "summary.json")
     # the grid, speed, dT and vehicle: the scenario given, else the run's own copy, else
     # the file its summary names; never silently the thesis defaults
-    from ssm.run_folder import run_scenario
+    from ssm.run_folder import scenario_of_run
 
-    sc = run_scenario(folder, scenario)
+    sc = scenario_of_run(folder, scenario)
     a = sc.arena
     grid = Grid(a.nx, a.ny, a.cell_size, sc.sensor.k)
     speed, dt, grid_source = sc.agents.speed, sc.time.dt, f"scenario {sc.source}"

@@ -334,9 +334,9 @@ def load_plans(src: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
                 raise ExportError(f"{events}:{n}: not JSON ({e.msg})") from None
             if ev.get("event") == "replan" and "paths" in ev:
                 plans.append(_check_plan(ev, f"{events}:{n}"))
-        from ssm.run_folder import run_scenario
+        from ssm.run_folder import scenario_of_run
         try:
-            sc = run_scenario(src)
+            sc = scenario_of_run(src)
         except ConfigError:
             sc = None  # --speed and --origin can stand in; the export says what it lacks
         if sc is not None:

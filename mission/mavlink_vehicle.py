@@ -103,6 +103,11 @@ class MavlinkVehicle:
     ``advance``; ``timeouts`` are the mission protocol's (:class:`mission.protocol.Timeouts`).
     """
 
+    @property
+    def label(self) -> str:
+        """What a mission summary calls it: ``mavlink:CONNECTION``."""
+        return f"mavlink:{self.connection}"
+
     def __init__(
         self,
         connection: str,

@@ -35,8 +35,9 @@ reached at once (the Dubins vehicle flies at one height) and DO_* items are skip
 **Vehicles.** ``--vehicle KIND[:ARG]`` (``dubins`` or ``jsbsim:MODEL``) is built by the
 composition root, :func:`ssm.build.serve_vehicle` (as ``ssm run``'s vehicles are), which
 ``ssm serve`` (``python -m ssm serve``) hands to :func:`serve`; it gets the argument and the
-:class:`ServeConfig` and returns an :class:`ssm.vehicle.Vehicle`; optional attributes ``height_m``, ``roll``,
-``pitch``, ``airspeed`` and ``climb_rate`` (SI units) are reported when the vehicle has them.
+:class:`ServeConfig` and returns an :class:`ssm.vehicle.Vehicle`; optional attributes
+``height_m``, ``roll``, ``pitch``, ``airspeed`` and ``climb_rate`` (SI units) are reported
+when the vehicle has them.
 """
 
 from __future__ import annotations
@@ -850,3 +851,8 @@ def serve(args: argparse.Namespace, make_vehicle: VehicleFactory) -> int:
         flush=True,
     )
     return 0
+
+
+if __name__ == "__main__":  # the module entry moved with the vehicles' composition (D70)
+    sys.exit("python -m mission.serve is gone: run `python -m ssm serve` (or `ssm serve`), "
+             "which builds the vehicle")

@@ -52,6 +52,16 @@ def make_vehicles(scenario: Scenario) -> list[Vehicle]:
     return [KinematicVehicle(a.speed) for _ in range(a.count)]
 
 
+def run_scenario(scenario: Scenario, *, seed=None, out_dir=None, progress: bool = False):
+    """One mission of ``scenario`` flown by the vehicles it names: the one way every caller
+    (``ssm run``, the Python API's :func:`ssm.run`, the sweeps' workers) builds and runs a
+    mission. Returns the :class:`ssm.results.MissionResult`."""
+    from ssm.runner import run_mission
+
+    return run_mission(scenario, seed=seed, vehicles=make_vehicles(scenario), out_dir=out_dir,
+                       progress=progress)
+
+
 def _jsbsim_vehicles(scenario: Scenario) -> list[Vehicle]:
     """One JSBSim aircraft per agent (one FGFDMExec each), trimmed at ``agents.speed``; a
     speed at which the model cannot trim is bad input, not a crash."""
@@ -286,7 +296,7 @@ def check_vehicles(scenario: Scenario) -> None:
                               f"{exc}") from None
 
 
-def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:
+def turn_limit_of(scenario: Scenario) -> tuple[float, str] | None:
     """The agents' minimum turning radius and where it comes from (None: no limit known)."""
     a = scenario.agents
     if a.vehicle_kind == "dubins":
@@ -299,9 +309,7 @@ def turn_radius_of(scenario: Scenario) -> tuple[float, str] | None:
     return None
 
 
-
-
-def planning_turn_radius(scenario: Scenario) -> float:
+def path_radius_of(scenario: Scenario) -> float:
     """The turning radius the planners plan their routes at (m; 0: the agile path model),
     :func:`ssm.planners.planning_turn_radius` with a JSBSim aircraft's measured steady turn
     at agents.speed (the same source as ``ssm fly``)."""
@@ -321,7 +329,7 @@ def flyability_warnings(scenario: Scenario) -> list[str]:
 
     from flight.guidance import STANDARD_GRAVITY
 
-    found = turn_radius_of(scenario)
+    found = turn_limit_of(scenario)
     if found is None:
         return []
     r, where = found

@@ -7,13 +7,22 @@ Exit codes: 0 success, 1 the mission failed while running (e.g. a vehicle fault)
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from ssm import __version__
-from ssm.validation import ConfigError, cases_arg, one_line, output_folder, positive_int_arg
+from ssm.validation import (
+    ConfigError,
+    cases_arg,
+    one_line,
+    output_file,
+    output_folder,
+    positive_int_arg,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+REPORT_FORMATS = ("markdown", "csv", "json", "parquet")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "see 'ssm planners'")
     run.add_argument("--seed", type=int, help="random seed (overrides the scenario's seed)")
     run.add_argument("--duration", type=float, help="mission length in s (overrides time.duration)")
+    run.add_argument("--vehicle", help="agents.vehicle: kinematic, dubins or jsbsim:MODEL "
+                     "(overrides the scenario's; docs/scenarios.md)")
+    _add_set(run)
     run.add_argument("--out", type=Path, help="run folder (default: runs/NAME-PLANNER-seedN)")
     run.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -54,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Validate SCENARIO and print what it describes; exit 2 on a bad value.",
     )
     check.add_argument("scenario", type=Path, help="scenario TOML file")
+    _add_set(check)
     check.set_defaults(func=cmd_check)
 
     sweep = sub.add_parser(
@@ -63,7 +76,15 @@ def build_parser() -> argparse.ArgumentParser:
         "record each in OUT/results.sqlite as it finishes. Rerunning the same command resumes "
         "a killed sweep; a store of another experiment is refused.",
     )
-    sweep.add_argument("experiment", type=Path, help="experiment TOML file")
+    sweep.add_argument("experiment", type=Path, help="experiment TOML file (or, with --vary, "
+                       "a scenario file)")
+    sweep.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                       help="a one-command study of a SCENARIO file: an axis of a dotted "
+                       "scenario key and its values (repeatable), e.g. --vary "
+                       "agents.turn_radius=10,20,40")
+    sweep.add_argument("--planners", help="with --vary: the planners to compare, comma "
+                       "separated (default the scenario's own)")
+    sweep.add_argument("--name", help="with --vary: the study's name (default SCENARIO-vary)")
     sweep.add_argument("--cases", type=cases_arg, help="cases per cell and planner "
                        "(overrides the file's 'cases')")
     sweep.add_argument("--workers", type=positive_int_arg,
@@ -72,6 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run on an existing dask.distributed cluster, e.g. "
                        "tcp://127.0.0.1:8786")
     sweep.add_argument("--out", type=Path, help="results folder (default: results/NAME)")
+    _add_set(sweep)
+    sweep.add_argument("--dry-run", action="store_true",
+                       help="print the cells, the missions, what the store holds and an "
+                       "estimate of the CPU time (from the store's timings, else a probe of "
+                       "one mission per planner); run nothing else")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=cmd_sweep)
 
@@ -83,6 +109,12 @@ def build_parser() -> argparse.ArgumentParser:
         "experiment's pivot tables (e.g. planning time per plan); also writes report.md.",
     )
     report.add_argument("results", type=Path, help="results.sqlite or the folder holding it")
+    report.add_argument("--format", choices=REPORT_FORMATS, default=None,
+                        help="markdown: the tables (the default); csv, json, parquet: the "
+                        "missions in long form, one row each with its axes, planner, case, "
+                        "status, metrics and timing.* (parquet needs --out)")
+    report.add_argument("--out", type=Path, help="write to this file instead (markdown: "
+                        "instead of report.md beside the store)")
     report.set_defaults(func=cmd_report)
 
     plot = sub.add_parser(
@@ -118,8 +150,32 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="set a dotted scenario key, validated like the file (repeatable), "
+                   "e.g. --set agents.vehicle=dubins --set agents.turn_radius=20")
+
+
+def set_option(text: str) -> tuple[str, object]:
+    """One ``--set KEY=VALUE``: the value as a TOML value (20, 0.5, true, [1, 2], "x"),
+    else as a string (dubins)."""
+    import tomllib
+
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"--set {text!r} is not allowed; allowed: KEY=VALUE with a dotted "
+                          "scenario key, e.g. agents.turn_radius=20")
+    try:
+        return key, tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, value.strip()
+
+
 def _overrides(args) -> dict:
-    out = {}
+    out = dict(set_option(t) for t in getattr(args, "set", None) or [])
+    if getattr(args, "vehicle", None):
+        out["agents.vehicle"] = args.vehicle
     if getattr(args, "planner", None):
         out["planner.name"] = args.planner
     if getattr(args, "seed", None) is not None:
@@ -137,16 +193,15 @@ def run_folder_name(scenario) -> str:
 
 
 def cmd_run(args) -> int:
-    from ssm.build import flyability_warnings, make_vehicles
-    from ssm.run import run_mission
+    from ssm.build import check_buildable, flyability_warnings, run_scenario
     from ssm.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
-    vehicles = make_vehicles(scenario)
+    check_buildable(scenario)
     _warn(flyability_warnings(scenario))
     out = output_folder(args.out or Path("runs") / run_folder_name(scenario), "--out")
     progress = not args.quiet and sys.stderr.isatty()
-    result = run_mission(scenario, vehicles=vehicles, out_dir=out, progress=progress)
+    result = run_scenario(scenario, out_dir=out, progress=progress)
     s = result.summary
     pt = s["planning_time_s"]
     rows = [
@@ -184,13 +239,16 @@ def _warn(lines: list[str]) -> None:
 
 
 def cmd_check(args) -> int:
-    from ssm.build import check_vehicles, flyability_warnings, planning_turn_radius
+    from ssm.build import check_vehicles, flyability_warnings, path_radius_of
     from ssm.scenario import load_scenario
+    from ssm.validation import load_toml
 
-    s = load_scenario(args.scenario)
+    if isinstance(load_toml(args.scenario).get("scenario"), str):  # an experiment file
+        return _check_experiment(args)
+    s = load_scenario(args.scenario, _overrides(args))
     check_vehicles(s)
     warnings = flyability_warnings(s)
-    radius = planning_turn_radius(s)
+    radius = path_radius_of(s)
     a = s.arena
     print(f"{args.scenario}: ok")
     print(f"  arena {a.length:g} m x {a.width:g} m, {a.nx} x {a.ny} cells of {a.cell_size:g} m, "
@@ -208,12 +266,62 @@ def cmd_check(args) -> int:
     return EXIT_OK
 
 
+def _check_experiment(args) -> int:
+    """``ssm check`` of an experiment file: every cell validated (as ``ssm sweep`` does
+    before it runs), and what it would run."""
+    from ssm.experiment import load_experiment
+    from ssm.scenario import scenario_from_dict
+
+    exp = load_experiment(args.scenario, _overrides(args))
+    base = scenario_from_dict(exp.base)
+    missions = len(exp.cells) * len(exp.planners) * exp.cases
+    print(f"{args.scenario}: ok (experiment '{exp.name}')")
+    print(f"  base scenario: {base.name}")
+    for axis in exp.axes:
+        print(f"  axis {axis.name}: {', '.join(str(v) for v in axis.labels)}")
+    print(f"  {len(exp.cells)} cells x {len(exp.planners)} planners ({', '.join(exp.planners)})"
+          f" x {exp.cases} cases = {missions} missions; 'ssm sweep {args.scenario} --dry-run'"
+          " estimates their compute")
+    return EXIT_OK
+
+
+def vary_option(text: str) -> tuple[str, list]:
+    """One ``--vary KEY=V1,V2,...``: each value as a TOML value, else a string."""
+    key, sep, values = text.partition("=")
+    parts = [v for v in values.split(",") if v.strip()]
+    if not sep or not key.strip() or not parts:
+        raise ConfigError(f"--vary {text!r} is not allowed; allowed: KEY=V1,V2,... with a "
+                          "dotted scenario key, e.g. agents.turn_radius=10,20,40")
+    return key.strip(), [set_option(f"{key}={v}")[1] for v in parts]
+
+
+def _study(args):
+    from ssm.experiment import study_of_scenario
+    from ssm.validation import load_toml
+
+    if isinstance(load_toml(args.experiment).get("scenario"), str):
+        raise ConfigError(f"--vary takes a scenario file; {args.experiment} is an experiment "
+                          "file (give its axes in [axes])")
+    vary = dict(vary_option(t) for t in args.vary)
+    planners = tuple(p.strip() for p in (args.planners or "").split(",") if p.strip())
+    return study_of_scenario(args.experiment, vary, planners=planners,
+                             cases=args.cases or 30, overrides=_overrides(args),
+                             name=args.name)
+
+
 def cmd_sweep(args) -> int:
     from ssm.experiment import load_experiment
     from ssm.sweep import run_sweep
 
-    exp = load_experiment(args.experiment)
+    exp = _study(args) if args.vary else load_experiment(args.experiment, _overrides(args))
     out = output_folder(args.out or Path("results") / exp.name, "--out")
+    if args.dry_run:
+        from ssm.sweep import STORE_NAME
+        from ssm.sweep_plan import plan_sweep
+
+        plan = plan_sweep(exp, out / STORE_NAME, args.cases or exp.cases)
+        print(f"{exp.name}: " + "\n  ".join(plan.lines(args.workers or os.cpu_count() or 1)))
+        return EXIT_OK
     try:
         outcome = run_sweep(exp, out, cases=args.cases, workers=args.workers,
                             scheduler=args.scheduler, progress=not args.quiet)
@@ -240,8 +348,31 @@ def _open_store(path: Path):
 def cmd_report(args) -> int:
     from ssm.report import render_report
 
+    fmt = args.format or "markdown"
+    if fmt == "parquet" and args.out is None:
+        raise ConfigError("--format parquet is binary; allowed: with --out FILE")
+    out_file = output_file(args.out, "--out") if args.out is not None else None
     path, exp, rows = _open_store(args.results)
+    if fmt != "markdown":
+        from ssm.tidy import results_frame
+
+        frame = results_frame(rows)
+        if fmt == "parquet":
+            frame.to_parquet(out_file, index=False)
+        else:
+            text = frame.to_csv(index=False) if fmt == "csv" else _json_lines(frame)
+            if out_file is None:
+                print(text, end="")
+            else:
+                out_file.write_text(text)
+        if out_file is not None:
+            print(f"{len(frame)} missions written to {out_file}")
+        return EXIT_OK
     text = render_report(exp, rows)
+    if out_file is not None:
+        out_file.write_text(text)
+        print(f"written to {out_file}")
+        return EXIT_OK
     # a sweep's folder holds one store; a named store file (docs/results/NAME.sqlite) gets a
     # report of its own name, so that stores sharing a folder do not overwrite each other's
     out = path.parent / ("report.md" if path.name == "results.sqlite" else f"{path.stem}.md")
@@ -253,6 +384,15 @@ def cmd_report(args) -> int:
     else:
         print(f"\n(written to {out})")
     return EXIT_OK
+
+
+def _json_lines(frame) -> str:
+    """One JSON object per row, numbers as Python writes them (they read back exactly;
+    pandas' own JSON keeps 10 digits), missing values as null."""
+    import json
+
+    rows = frame.astype(object).where(frame.notna(), None).to_dict(orient="records")
+    return "".join(json.dumps(r) + "\n" for r in rows)
 
 
 def cmd_plot(args) -> int:

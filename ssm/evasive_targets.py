@@ -41,7 +41,6 @@ from ssm.vehicle import Forecasting
 class EvasiveTargets:
     """Truth, occupancy maps, sensing and uncertainty of evasive targets."""
 
-    kind = "evasive"
     periodic = "horizon"  # the trigger name of a replan after T_p (section 5.6.1)
     trace_writer = EvasiveTraceWriter
     SNAPSHOTS = 6  # occupancy-map panels in the case-study figure
@@ -180,7 +179,7 @@ class EvasiveTargets:
             xy = np.stack([v.forecast(self.dt, h) for v in vehicles], axis=1)
             return self.grid.sensing_centres(xy.reshape(-1, 2)).reshape(h, len(vehicles))
         cols = []
-        for path, began in zip(plan_round.paths, plan_round.began):
+        for path, began in zip(plan_round.plan.paths, plan_round.began):
             flown = k - int(began)
             cols.append(planned_cells(self.grid, [path], self.dt, flown + h)[flown:, 0])
         return np.stack(cols, axis=1)
@@ -229,10 +228,14 @@ class EvasiveTargets:
             "evader_replans": self.evaders.replans,
         }
 
-    def histories(self, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(E per target, seen, reward) over steps 0..last."""
+    def histories(self, last: int) -> dict[str, np.ndarray]:
+        """Steps 0..last: E per target (as the belief), seen (as known), the reward, the true
+        cells and, where seen, the cell seen."""
         n = last + 1
-        return self.e_hist[:n].astype(float), self.seen_hist[:n], self.reward_hist[:n]
+        cells = self.cells_hist[:n]
+        return {"belief": self.e_hist[:n].astype(float), "known": self.seen_hist[:n],
+                "reward": self.reward_hist[:n], "target_cells": cells,
+                "estimate_cells": np.where(self.seen_hist[:n], cells, -1)}
 
     def snapshot(self, t: float, poses: np.ndarray, paths: list[np.ndarray],
                  tracks: np.ndarray) -> Snapshot:

@@ -375,7 +375,10 @@ def experiment_from_dict(raw: dict[str, Any], source: Path) -> Experiment:
     try:
         base_doc = load_toml(base_path)
     except ConfigError as exc:
-        raise ConfigError(f"scenario = {describe(top['scenario'])}: {exc}") from None
+        where = ("" if Path(top["scenario"]).is_absolute() else
+                 f" (a relative path is taken from the experiment file's folder, "
+                 f"{source.parent.resolve()})")
+        raise ConfigError(f"scenario = {describe(top['scenario'])}: {exc}{where}") from None
     if not isinstance(top["set"], dict):
         raise ConfigError(f"set = {describe(top['set'])} has the wrong type; allowed: a table")
     base = apply_overrides(base_doc, _flatten(top["set"]))
@@ -485,10 +488,54 @@ def _check_every_cell(exp: Experiment) -> None:
                 raise ConfigError(f"{exc} (in cell {where}, planner {planner})") from None
 
 
-def load_experiment(path: str | Path) -> Experiment:
+def study_of_scenario(scenario: str | Path, vary: dict[str, list[Any]], *,
+                      planners: tuple[str, ...] = (), cases: int = 30,
+                      overrides: dict[str, Any] | None = None, name: str | None = None,
+                      seed: int | None = None) -> Experiment:
+    """A one-command study (``ssm sweep SCENARIO --vary KEY=V1,V2,...``): the experiment
+    whose axes are the dotted scenario keys of ``vary`` with their values, over
+    ``planners`` (default the scenario's own), the same as an experiment file with those
+    ``[axes]`` would be; a line figure and a table of its metric against the first axis."""
+    p = Path(scenario)
+    doc = load_toml(p)
+    base = apply_overrides(doc, overrides or {})
+    kind = base.get("targets", {}).get("kind", "random")
+    metric = "average_uncertainty" if kind == "evasive" else "average_reward"
+    own = base.get("planner", {}).get("name")
+    first = next(iter(vary), None)
+    if first is None:
+        raise ConfigError("--vary is missing; allowed: one or more --vary KEY=V1,V2,...")
+    stem = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in p.stem)
+    raw: dict[str, Any] = {
+        "name": name or f"{stem}-vary",
+        "title": f"{p.stem}: {metric} against " + ", ".join(vary),
+        "scenario": p.name,
+        "seed": int(base.get("seed", 0)) if seed is None else seed,
+        "cases": cases,
+        "planners": list(planners) or ([own] if own else []),
+        "metrics": [metric, "planning_time_s.mean"],
+        "set": dict(overrides or {}),
+        "axes": {k: list(v) for k, v in vary.items()},
+        "figures": [{"name": "study", "metric": metric, "x": first, "series": "planner",
+                     "kind": "line", "panels": [k for k in vary if k != first][:2]}],
+        "tables": [{"name": "study", "metric": metric, "rows": "planner", "columns": first}],
+    }
+    try:
+        return experiment_from_dict(raw, p)
+    except ConfigError as exc:
+        raise ConfigError(f"{p} --vary: {exc}") from None
+
+
+def load_experiment(path: str | Path, overrides: dict[str, Any] | None = None) -> Experiment:
+    """Read and validate an experiment file; ``overrides`` (dotted scenario keys) are set on
+    its base scenario after its own ``[set]`` (``ssm sweep --set``)."""
     p = Path(path)
     try:
-        return experiment_from_dict(load_toml(p), p)
+        raw = load_toml(p)
+        own = raw.get("set", {})
+        if overrides and isinstance(own, dict):  # (a [set] of the wrong type is reported)
+            raw = {**raw, "set": {**_flatten(own), **overrides}}
+        return experiment_from_dict(raw, p)
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
 

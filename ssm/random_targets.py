@@ -1,4 +1,4 @@
-"""Randomly moving targets as the closed loop sees them (thesis chapters 3.3.1, 4 and 6).
+"""Randomly moving targets as the closed loop sees them (thesis section 3.3.1, chapters 4, 6).
 
 The model owns the truth (targets moving on the Markov chain of eq. 3.2-3.3), the belief
 (probability maps, eq. 3.4-3.6, and the known/unknown bookkeeping of section 4.2), the sensing
@@ -29,7 +29,6 @@ from ssm.targets import move_table, scatter_targets
 class RandomTargets:
     """Truth, belief, sensing and reward of randomly moving targets."""
 
-    kind = "random"
     periodic = "period"  # the trigger name of a replan after T_p (section 4.5.1)
     trace_writer = TraceWriter
 
@@ -65,6 +64,8 @@ class RandomTargets:
         self.belief_hist = np.zeros((steps + 1, n))
         self.known_hist = np.zeros((steps + 1, n), dtype=bool)
         self.reward_hist = np.zeros(steps + 1)
+        self.cells_hist = np.zeros((steps + 1, n), dtype=np.int64)
+        self.estimate_hist = np.full((steps + 1, n), -1, dtype=np.int64)  # -1: unknown
 
     @property
     def replans_together(self) -> bool:
@@ -171,6 +172,8 @@ class RandomTargets:
         self.reward_hist[k] = tracks.reward()
         self.belief_hist[k] = tracks.belief
         self.known_hist[k] = tracks.known
+        self.cells_hist[k] = self.true_cells
+        self.estimate_hist[k] = np.where(tracks.known, tracks.x_hat, -1)
         if trace is not None:
             trace.write(k, t, self.reward_hist[k], poses, self.true_cells, tracks.known,
                         tracks.x_hat, tracks.belief)
@@ -188,10 +191,14 @@ class RandomTargets:
             "targets_detected": int(np.any(self.known_hist[: last + 1], axis=0).sum()),
         }
 
-    def histories(self, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(belief, known, reward) over steps 0..last, as :class:`MissionResult` holds them."""
+    def histories(self, last: int) -> dict[str, np.ndarray]:
+        """Steps 0..last of what :class:`MissionResult` holds: the belief probability of each
+        target (0 if unknown), whether it is known, the reward, its true and estimated
+        cells."""
         n = last + 1
-        return self.belief_hist[:n], self.known_hist[:n], self.reward_hist[:n]
+        return {"belief": self.belief_hist[:n], "known": self.known_hist[:n],
+                "reward": self.reward_hist[:n], "target_cells": self.cells_hist[:n],
+                "estimate_cells": self.estimate_hist[:n]}
 
     def snapshot(self, t: float, poses: np.ndarray, paths: list[np.ndarray],
                  tracks: np.ndarray) -> Snapshot:

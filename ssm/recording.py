@@ -93,10 +93,12 @@ class EvasiveTraceWriter:
 
 
 class EventLog:
-    """Streams ``events.jsonl`` and counts events by kind for the summary."""
+    """Streams ``events.jsonl``, keeps the records and counts events by kind for the
+    summary."""
 
     def __init__(self, path: Path | None) -> None:
         self._f: TextIO | None = path.open("w", buffering=1 << 14) if path else None
+        self.records: list[dict[str, Any]] = []
         self.counts: dict[str, int] = {}
         self.loss_reasons: dict[str, int] = {}
         self.replan_triggers: dict[str, int] = {}
@@ -104,6 +106,7 @@ class EventLog:
         self.planning_cpu_times: list[float] = []
 
     def emit(self, event: dict[str, Any]) -> None:
+        self.records.append(event)
         kind = event["event"]
         self.counts[kind] = self.counts.get(kind, 0) + 1
         if kind == "loss":

@@ -48,3 +48,8 @@ class MissionResult:
     reward: np.ndarray = field(repr=False)  # (steps + 1,)
     snapshot: Snapshot | None = field(default=None, repr=False)
     occupancy: OccupancyRecord | None = field(default=None, repr=False)  # evasive targets
+    poses: np.ndarray | None = field(default=None, repr=False)  # (steps + 1, m, 3) x, y, course
+    target_cells: np.ndarray | None = field(default=None, repr=False)  # (steps + 1, n) true
+    # (steps + 1, n) the cell each target is believed (random) or seen (evasive) in; -1: none
+    estimate_cells: np.ndarray | None = field(default=None, repr=False)
+    events: list[dict[str, Any]] = field(default_factory=list, repr=False)  # events.jsonl

@@ -1,7 +1,7 @@
 """A run folder's own copy of its scenario, so that it reads the same from any folder.
 
 ``ssm run`` writes ``scenario.json`` (the validated document with the command line's
-overrides applied) beside ``summary.json``; :func:`run_scenario` reads it back for
+overrides applied) beside ``summary.json``; :func:`scenario_of_run` reads it back for
 ``ssm fly`` and ``ssm export``. A folder written before runs kept that copy falls back to
 the scenario path its summary names, and where that path does not resolve from here the
 error says so instead of silently taking defaults.
@@ -25,7 +25,7 @@ def write_run_scenario(folder: Path, scenario: Scenario) -> Path:
     return path
 
 
-def run_scenario(folder: str | Path, explicit: str | Path | None = None) -> Scenario:
+def scenario_of_run(folder: str | Path, explicit: str | Path | None = None) -> Scenario:
     """The scenario a run folder was made with (``explicit`` overrides it).
 
     Raises a one-line ConfigError when none can be found.

@@ -499,6 +499,17 @@ def apply_overrides(raw: dict[str, Any], overrides: dict[str, Any]) -> dict[str,
     return doc
 
 
+def with_overrides(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
+    """``scenario`` with dotted-key overrides set on its document, validated again."""
+    if not overrides:
+        return scenario
+    if not scenario.document:
+        raise ConfigError("this scenario keeps no document to override; make it with "
+                          "load_scenario or scenario_from_dict")
+    return scenario_from_dict(apply_overrides(json.loads(scenario.document), overrides),
+                              scenario.source)
+
+
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     """Read and validate a scenario file, with optional dotted-key overrides (CLI flags)."""
     raw = load_toml(path)

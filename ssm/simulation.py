@@ -18,16 +18,18 @@ from typing import Any
 
 import numpy as np
 
-from ssm.grid import distance_outside, grid_for
+from ssm.evasive_targets import EvasiveTargets
+from ssm.grid import Grid, distance_outside, grid_for
 from ssm.planners import planning_turn_radius
 from ssm.planners.base import Plan, PlanningState
+from ssm.random_targets import RandomTargets
 from ssm.recording import EventLog, timing_stats
 from ssm.results import MissionResult
 from ssm.run_folder import write_run_scenario
 from ssm.scenario import Scenario
-from ssm.team import CentralPlanning, TeamPlanning, is_team_mission, planning_for
+from ssm.team import CentralPlanning, TeamPlanning, planning_for
 from ssm.validation import ConfigError
-from ssm.vehicle import KinematicVehicle, Vehicle, VehicleFault, turn_radius_of
+from ssm.vehicle import KinematicVehicle, Vehicle, VehicleFault, turn_radius_of, vehicle_label
 
 # Independent random streams, spawned in this order from the mission's SeedSequence, so
 # that e.g. the targets' motion does not depend on the planner or on the vehicles' paths.
@@ -50,16 +52,13 @@ def initial_agents(scenario: Scenario, rng: np.random.Generator) -> tuple[np.nda
     return pos, heading
 
 
-def target_model(scenario: Scenario, grid, rngs, *, subjective: bool):
+def target_model(scenario: Scenario, grid: Grid, rngs: dict[str, np.random.Generator], *,
+                 subjective: bool) -> RandomTargets | EvasiveTargets:
     """The scenario's target model: randomly moving (chapter 4) or evasive (chapter 5)."""
     kind = scenario.targets.kind  # the scenario checked that its planner plans for these
     if kind == "random":
-        from ssm.random_targets import RandomTargets
-
         return RandomTargets(scenario, grid, rngs, subjective=subjective)
     if kind == "evasive":
-        from ssm.evasive_targets import EvasiveTargets
-
         return EvasiveTargets(scenario, grid, rngs, subjective=subjective)
     raise ConfigError(f"targets.kind = '{kind}' is not a target model of this loop; "
                       "allowed: 'random', 'evasive'")
@@ -68,9 +67,8 @@ def target_model(scenario: Scenario, grid, rngs, *, subjective: bool):
 class MissionLoop:
     """One mission, stepped explicitly: :meth:`step` advances dT, :meth:`replan` plans.
 
-    :func:`ssm.run.run_mission` drives it; benchmarks and the MAVLink loop (which runs on
-    the autopilot's clock) can drive it themselves. ``targets`` is the target model,
-    ``planning`` the planning rule.
+    :func:`ssm.runner.run_mission` drives it (:func:`fly_to_end`); tests and benchmarks
+    step it themselves. ``targets`` is the target model, ``planning`` the planning rule.
     """
 
     def __init__(
@@ -86,25 +84,27 @@ class MissionLoop:
         self.grid = grid = grid_for(s)
         self.rngs = mission_rngs(self.seed)
         self.dt, self.n_steps = s.time.dt, s.time.steps
-        self._start_vehicles(vehicles)
+        m = s.agents.count
+        self.vehicles = list(vehicles) if vehicles is not None else [
+            KinematicVehicle(s.agents.speed) for _ in range(m)]
+        if len(self.vehicles) != m:
+            raise ValueError(f"{len(self.vehicles)} vehicles for agents.count = {m}")
         # the vehicle path model plans at the turn of the vehicles that fly it (D63)
         self.path_radius = planning_turn_radius(
             s, lambda: max(turn_radius_of(v) for v in self.vehicles))
-        self.targets = target_model(s, grid, self.rngs, subjective=is_team_mission(s))
+        # the planners are made (and their kernels compiled) before the vehicles start: an
+        # autopilot's clock starts at its reset
         self.planning: CentralPlanning | TeamPlanning = planning_for(
             s, grid, self.rngs["planner"], self.path_radius)
+        self.targets = target_model(s, grid, self.rngs, subjective=self.planning.subjective)
+        self._start_vehicles()
         self._open_outputs(out_dir)
-        self.track_hist = np.zeros((self.n_steps + 1, s.agents.count, 2))
+        self.pose_hist = np.zeros((self.n_steps + 1, s.agents.count, 3))  # x, y, course
+        self.track_hist = self.pose_hist[:, :, :2]
 
-    def _start_vehicles(self, vehicles: Sequence[Vehicle] | None) -> None:
-        """The agents' vehicles (kinematic unless given), reset at their start poses."""
-        s, m = self.scenario, self.scenario.agents.count
-        if vehicles is None:
-            vehicles = [KinematicVehicle(s.agents.speed) for _ in range(m)]
-        if len(vehicles) != m:
-            raise ValueError(f"{len(vehicles)} vehicles for agents.count = {m}")
-        self.vehicles = list(vehicles)
-        pos0, head0 = initial_agents(s, self.rngs["agents_init"])
+    def _start_vehicles(self) -> None:
+        """Reset the agents' vehicles at their start poses."""
+        pos0, head0 = initial_agents(self.scenario, self.rngs["agents_init"])
         states = [
             v.reset(float(p[0]), float(p[1]), float(h))
             for v, p, h in zip(self.vehicles, pos0, head0)
@@ -186,7 +186,10 @@ class MissionLoop:
 
     def planning_state(self, trigger: str, agent: int | None = None) -> PlanningState:
         """The subjective state s_t a planner sees now: the mission's, or agent a's own
-        (chapter 6)."""
+        (chapter 6: agents that plan for themselves)."""
+        if agent is not None and not self.planning.subjective:
+            raise ValueError(f"agent = {agent}: one planner plans for every agent of this "
+                             "mission, from the mission's state; allowed: agent = None")
         return self.targets.planning_state(trigger, self.step_index, self.poses, agent)
 
     def replan(self, trigger: str) -> Plan:
@@ -194,7 +197,7 @@ class MissionLoop:
         k = self.step_index
         plan_round = self.planning.plan(trigger, k, self.poses, self.targets)
         for a in plan_round.planned:
-            self.vehicles[a].follow(plan_round.paths[a])
+            self.vehicles[a].follow(plan_round.plan.paths[a])
         plan = plan_round.plan
         self.plan = plan
         self.targets.planned(k, plan_round, self.vehicles)
@@ -215,7 +218,7 @@ class MissionLoop:
 
     def _record(self) -> None:
         k = self.step_index
-        self.track_hist[k] = self.poses[:, :2]
+        self.pose_hist[k] = self.poses
         self.targets.record(k, self.time, self.poses, self.trace)
 
     def close(self) -> None:
@@ -233,7 +236,7 @@ class MissionLoop:
             "scenario": s.name,
             "source": s.source,
             "planner": s.planner.name,
-            "vehicle": s.agents.vehicle,
+            "vehicle": vehicle_label(self.vehicles),  # what flew (the scenario's if built by it)
             "path_model": s.planner.path_model,
             "path_radius_m": self.path_radius,
             "seed": _seed_repr(self.seed),
@@ -260,9 +263,12 @@ class MissionLoop:
         k, last = self.step_index, self.step_index + 1
         paths = [p.points for p in self.plan.paths] if self.plan else []
         snapshot = self.targets.snapshot(self.time, self.poses, paths, self.track_hist[:last])
-        record = self.targets.occupancy_record(k, paths)
-        return MissionResult(self.summary(wall_time), self.out, np.arange(last) * self.dt,
-                             *self.targets.histories(k), snapshot, record)
+        h = self.targets.histories(k)
+        return MissionResult(
+            self.summary(wall_time), self.out, np.arange(last) * self.dt, h["belief"],
+            h["known"], h["reward"], snapshot, self.targets.occupancy_record(k, paths),
+            poses=self.pose_hist[:last], target_cells=h["target_cells"],
+            estimate_cells=h["estimate_cells"], events=self.log.records)
 
 
 def fly_to_end(loop: MissionLoop, on_step: Callable[[], None] | None = None) -> MissionLoop:

@@ -205,6 +205,10 @@ class ResultsStore:
         meta = self._meta() or {}
         return json.loads(meta.get("experiment", "{}"))
 
+    def identity(self) -> str | None:
+        """The identity of the experiment whose results it holds (:meth:`Experiment.identity`)."""
+        return (self._meta() or {}).get("identity")
+
     def done_keys(self) -> set[str]:
         return {r[0] for r in self._conn.execute("SELECT key FROM results")}
 

@@ -43,16 +43,15 @@ def run_case(task: CaseTask) -> ResultRow:
     so a sweep records the failed case and goes on."""
     import numpy as np
 
-    from ssm.build import make_vehicles
+    from ssm.build import run_scenario
     from ssm.planners.fixed_pattern import InfeasiblePattern
-    from ssm.run import run_mission
     from ssm.scenario import apply_overrides, scenario_from_dict
 
     try:
         doc = apply_overrides(task.scenario, {"output.figures": False, "output.trace": False})
         scenario = scenario_from_dict(doc)
         seed = np.random.SeedSequence(task.entropy, spawn_key=task.seed_words)
-        result = run_mission(scenario, seed=seed, vehicles=make_vehicles(scenario))
+        result = run_scenario(scenario, seed=seed)
         metrics, timing = flatten_summary(result.summary)
         status, error = result.summary["status"], result.summary["error"]
     except InfeasiblePattern as exc:  # not run: no fixed pattern works in this cell

@@ -2,14 +2,14 @@
 centrally), or each agent for itself (thesis sections 6.2.2 and 6.5).
 
 :class:`CentralPlanning` plans every agent's path from the mission's state. With
-:class:`TeamPlanning` every agent has its own planner instance and plans from its own subjective state, with the
-agents it can sense (those within L_c, eq. 6.14); it flies only its own part of the plan and
-never receives another agent's plan. Agents whose states and previous joint plans are equal
-compute equal joint plans (the cooperative planner is seeded by its state and starts also
-from its previous plan, :mod:`ssm.planners.joint_memory`), so the loop computes such a plan
-once and hands every one of those agents its own part and the memory of it: the same result,
-without paying m times for it (docs/decisions.md); ``tests/ssm/test_cooperative.py`` checks
-that separate instances agree.
+:class:`TeamPlanning` every agent has its own planner instance and plans from its own
+subjective state, with the agents it can sense (those within L_c, eq. 6.14); it flies only
+its own part of the plan and never receives another agent's plan. Agents whose states and
+previous joint plans are equal compute equal joint plans (the cooperative planner is seeded
+by its state and starts also from its previous plan, :mod:`ssm.planners.joint_memory`), so
+the loop computes such a plan once and hands every one of those agents its own part and the
+memory of it: the same result, without paying m times for it (docs/decisions.md);
+``tests/ssm/test_cooperative.py`` checks that separate instances agree.
 """
 
 from __future__ import annotations
@@ -21,14 +21,16 @@ from typing import Any, Protocol
 import numpy as np
 
 from ssm.communication import neighbours
+from ssm.grid import Grid
 from ssm.planners import TEAM_PLANNERS, make_planner
 from ssm.planners.base import Plan, Planner, PlanningState, timed_plan
+from ssm.scenario import Scenario
 from ssm.vehicle import WaypointPath
 
 
 class TargetView(Protocol):
     """What a planning rule asks of the target model (:mod:`ssm.random_targets`,
-    :mod:`ssm.evasive_targets`)."""
+    :mod:`ssm.evasive_targets`; the loop asks more of it)."""
 
     periodic: str
     replans_together: bool
@@ -42,11 +44,10 @@ class TargetView(Protocol):
 @dataclass(frozen=True)
 class PlanRound:
     """One planning round: the mission's plan (every agent's current path), which agents
-    planned, each agent's path and the step it began, and what planning cost."""
+    planned, the step each agent's path began, and what planning cost."""
 
-    plan: Plan
+    plan: Plan  # its paths: every agent's current one
     planned: tuple[int, ...]
-    paths: tuple[WaypointPath, ...]
     began: tuple[int, ...]
     timing: dict[str, Any]  # the replan event's timing fields
     agent_plans: tuple[AgentPlan, ...] | None = None  # each agent's own round (a team)
@@ -105,8 +106,7 @@ class DistributedPlanning:
         return out
 
 
-
-def is_team_mission(scenario) -> bool:
+def is_team_mission(scenario: Scenario) -> bool:
     """Chapter 6 missions: several agents with a distributed planner."""
     return scenario.agents.count > 1 and scenario.planner.name in TEAM_PLANNERS
 
@@ -120,13 +120,18 @@ class CentralPlanning:
     mission's contingency or once T_p has passed since its last plan (sections 4.5.1,
     5.6.1)."""
 
+    subjective = False  # every agent flies what one planner planned from the mission's state
+
     def __init__(self, planner: Planner, n_agents: int, replan_period: float,
                  dt: float) -> None:
         self.planner = planner
+        self.planners = [planner]
         self.n_agents, self.replan_period, self.dt = n_agents, replan_period, dt
         self.last_step = 0
 
     def due(self, k: int, targets: TargetView) -> str | None:
+        """The trigger at step k: the mission's contingency, or the periodic one T_p after
+        the last plan; None if no replan is due."""
         contingency = targets.contingency(None, k - self.last_step)
         if contingency is not None:
             return contingency
@@ -135,13 +140,14 @@ class CentralPlanning:
         return None
 
     def plan(self, trigger: str, k: int, poses: np.ndarray, targets: TargetView) -> PlanRound:
+        """Every agent's path, planned from the mission's state at step k."""
         state = targets.planning_state(trigger, k, poses)
         plan, elapsed, cpu = timed_plan(self.planner, state)
         if len(plan.paths) != self.n_agents:
             raise RuntimeError(
                 f"planner returned {len(plan.paths)} paths for {self.n_agents} agents")
         self.last_step = k
-        return PlanRound(plan, tuple(range(self.n_agents)), plan.paths, (k,) * self.n_agents,
+        return PlanRound(plan, tuple(range(self.n_agents)), (k,) * self.n_agents,
                          {"planning_time_s": elapsed, "planning_cpu_s": cpu})
 
 
@@ -150,6 +156,8 @@ class TeamPlanning:
     subjective state, with the agents within L_c, and flies only its own part. Agents that
     share one state replan together (as one planner does); otherwise each one replans on
     its own contingency or T_p after its own last plan (D50, D52)."""
+
+    subjective = True  # every agent plans from its own state (section 6.5)
 
     def __init__(self, planners: Sequence[Planner], comm_range: float, replan_period: float,
                  dt: float) -> None:
@@ -162,6 +170,10 @@ class TeamPlanning:
         self._due: list[int] | None = None  # the agents the last step's trigger is for
 
     def due(self, k: int, targets: TargetView) -> str | None:
+        """The round's trigger at step k (a contingency before the periodic one), or None;
+        remembers which agents are due. Agents that share one state replan together on the
+        mission's view; the others each on their own contingency or T_p after their own
+        last plan (D50, D52)."""
         t, periodic = k * self.dt, targets.periodic
         self._due = None
         if targets.replans_together:
@@ -203,11 +215,11 @@ class TeamPlanning:
         timing = {"planning_time_s": float(np.mean(times)),  # what each planning agent spends
                   "planning_cpu_s": float(np.mean(cpu)),
                   "agent_planning_time_s": times, "agent_planning_cpu_s": cpu}
-        return PlanRound(plan, tuple(fresh), plan.paths,
-                         tuple(int(b) for b in self.agent_step_plan), timing, tuple(rounds))
+        return PlanRound(plan, tuple(fresh), tuple(int(b) for b in self.agent_step_plan),
+                         timing, tuple(rounds))
 
 
-def planning_for(scenario, grid, rng: np.random.Generator,
+def planning_for(scenario: Scenario, grid: Grid, rng: np.random.Generator,
                  turn_radius: float) -> CentralPlanning | TeamPlanning:
     """The scenario's planning rule, with its planner instances (``rng``: the mission's
     planner stream; ``turn_radius``: the vehicle path model's, 0 for agile)."""

@@ -9,6 +9,7 @@ Compass headings (clockwise from north) appear only at the JSBSim and MAVLink bo
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -125,6 +126,14 @@ class Vehicle(Protocol):
     def state(self) -> VehicleState: ...
 
 
+def vehicle_label(vehicles: Sequence[Vehicle]) -> str | list[str]:
+    """What flew, as a mission summary names it (``label``: kinematic, dubins,
+    jsbsim:MODEL, mavlink:CONNECTION; else the class's name): one name if all agents flew
+    the same kind, else one per agent."""
+    labels = [str(getattr(v, "label", type(v).__name__)) for v in vehicles]
+    return labels[0] if len(set(labels)) == 1 else labels
+
+
 def turn_radius_of(vehicle: Vehicle) -> float:
     """A vehicle's minimum turning radius (m; 0 if it turns on the spot or does not say)."""
     return float(getattr(vehicle, "turn_radius", 0.0))
@@ -147,6 +156,7 @@ class KinematicVehicle:
     segments of its path at the path's speed and holds position at the path's end."""
 
     turn_radius = 0.0  # it turns on the spot
+    label = "kinematic"  # what a mission summary calls it
 
     def __init__(self, speed: float) -> None:
         if not (math.isfinite(speed) and speed > 0):

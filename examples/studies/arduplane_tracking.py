@@ -30,7 +30,7 @@ from flight.flyability import load_input  # noqa: E402
 from flight.flyability_metrics import Tolerances, agent_metrics  # noqa: E402
 from flight.refly import Samples, fly_planned, fly_predicted  # noqa: E402
 from ssm.build import make_vehicles  # noqa: E402
-from ssm.run import run_mission  # noqa: E402
+from ssm.runner import run_mission  # noqa: E402
 from ssm.scenario import load_scenario  # noqa: E402
 
 

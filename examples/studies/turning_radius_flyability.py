@@ -24,7 +24,7 @@ import numpy as np
 
 from flight.flyability import assess, load_input
 from ssm.build import fly_vehicle, make_vehicles
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

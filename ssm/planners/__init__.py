@@ -125,14 +125,14 @@ def planning_turn_radius(scenario, vehicle_turn: Callable[[], float]) -> float:
 
 def _scenario_turn_radius(scenario) -> float:
     """:func:`planning_turn_radius` from the scenario alone (a JSBSim aircraft's turn is
-    measured by the composition root, :func:`ssm.build.planning_turn_radius`)."""
+    measured by the composition root, :func:`ssm.build.path_radius_of`)."""
     a = scenario.agents
 
     def vehicle_turn() -> float:
         if a.vehicle_kind != "dubins":
             raise ConfigError(
                 f"agents.vehicle = '{a.vehicle}' plans at the aircraft's measured turn: give "
-                "make_planner its turn_radius (ssm.build.planning_turn_radius) or set "
+                "make_planner its turn_radius (ssm.build.path_radius_of) or set "
                 "planner.path_radius")
         return a.turn_radius
 

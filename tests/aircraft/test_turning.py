@@ -13,7 +13,7 @@ from aircraft.models import get_spec
 from aircraft.turning import fit_circle, measured_turn_radius
 from flight.flyability import assess, load_input
 from ssm.build import fly_vehicle, make_vehicles
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -109,7 +109,7 @@ def test_a_chapter4_mission_completes_in_0_6_v_wind_from_any_direction_in_turbul
     """The target of issue 44: steady wind of 0.6 V from eight directions, moderate
     turbulence, the scaled case study of examples/chapter4_aerosonde.toml for 300 s."""
     from ssm.build import make_vehicles
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
     from ssm.scenario import load_scenario
 
     for k in range(8):

@@ -17,7 +17,7 @@ from flight.flyability import assess, load_input, sampling
 from flight.refly import fly_windows
 from ssm.build import fly_vehicle, make_vehicles
 from ssm.cli import main
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 from ssm.validation import ConfigError
 

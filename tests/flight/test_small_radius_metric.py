@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from ssm.build import make_vehicles
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 from ssm.stats import mean_ci
 

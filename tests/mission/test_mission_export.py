@@ -27,7 +27,7 @@ def _cli(*argv: str) -> int:
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
     from ssm.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("run")

@@ -357,7 +357,7 @@ def test_connection_for_agent():
 
 def test_chapter4_mission_over_mavlink_matches_the_in_process_dubins_vehicle():
     from ssm.build import make_vehicles
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
     from ssm.scenario import load_scenario
     from ssm.simulation import initial_agents, mission_rngs
 

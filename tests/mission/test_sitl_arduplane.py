@@ -149,7 +149,7 @@ def _scenario(tmp_path, mode: str, sitl: ArduPlaneSITL):
 @pytest.mark.parametrize("mode", ["mission", "guided"])
 def test_the_closed_loop_flies_arduplane_sitl(tmp_path, sitl, mode):
     from ssm.build import make_vehicles
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
     from ssm.scenario import load_scenario
 
     s = load_scenario(_scenario(tmp_path, mode, sitl),

@@ -461,7 +461,7 @@ def test_limited_range_non_cooperative_agents_keep_their_own_planner():
 
 @pytest.fixture(scope="module")
 def limited_range_run(tmp_path_factory):
-    from ssm.run import run_mission
+    from ssm.runner import run_mission
 
     out = tmp_path_factory.mktemp("team_run")
     doc = apply_overrides(load_toml(CASE_STUDY), {

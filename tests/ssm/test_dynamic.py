@@ -127,7 +127,7 @@ def test_the_planner_plans_from_known_and_uniform_priors():
     for prior in ("known", "uniform"):
         s = load_scenario(CASE, {"targets.prior": prior, "time.duration": 4.0,
                                  "output.figures": False, "planner.iterations": 100})
-        from ssm.run import run_mission
+        from ssm.runner import run_mission
 
         summary = run_mission(s).summary
         assert summary["status"] == "completed"

@@ -13,7 +13,7 @@ from ssm.evader import ForesightEvaders
 from ssm.grid import Grid
 from ssm.occupancy import OccupancyMaps, occupancy_model, planned_cells, predicted_seen
 from ssm.report import render_report
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 from ssm.simulation import MissionLoop
 from ssm.store import ResultRow

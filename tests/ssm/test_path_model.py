@@ -146,7 +146,7 @@ def test_the_path_model_defaults_to_the_vehicle_s_and_bad_choices_are_one_line()
 
 
 def test_the_planning_radius_comes_from_the_vehicle():
-    from ssm.build import planning_turn_radius
+    from ssm.build import path_radius_of as planning_turn_radius
 
     dubins = {"agents.vehicle": "dubins", "agents.turn_radius": 20.0, "planner.name": "fsoa"}
     assert planning_turn_radius(load_scenario(CASE, dubins)) == 20.0

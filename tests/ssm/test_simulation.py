@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ssm.cli import main
-from ssm.run import run_mission
+from ssm.runner import run_mission
 from ssm.scenario import load_scenario
 from ssm.vehicle import KinematicVehicle, VehicleFault
 
