@@ -126,7 +126,7 @@ def _folder_spec(folder_text: str) -> AircraftSpec:
     table["stall_speed_mps"] = stall
     cruise, bank = given["cruise_speed_mps"], given["bank_limit_deg"]
     if isinstance(cruise, int | float) and isinstance(bank, int | float) and 5.0 <= bank <= 75.0:
-        table["min_turn_radius_m"] = cruise**2 / (G0 * math.tan(math.radians(bank)))
+        table["turn_radius_m"] = cruise**2 / (G0 * math.tan(math.radians(bank)))
         table.setdefault("cruise_speed_range_mps",
                          [max(1.1 * stall, 0.85 * cruise), 1.15 * cruise])
     try:

@@ -103,9 +103,13 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
     known = {
         "title", "root", "mass_kg", "wing_area_m2", "cl_max", "stall_speed_mps",
         "cruise_speed_mps", "cruise_speed_range_mps", "bank_limit_deg",
-        "min_turn_radius_m", "max_load_factor", "limit_load_factor", "design_altitude_m", "has_rudder", "sources",
+        "turn_radius_m", "max_load_factor", "limit_load_factor", "design_altitude_m",
+        "has_rudder", "sources",
         "folder",
     }
+    if "min_turn_radius_m" in table:  # its name before the turning radius had one name
+        table = {("turn_radius_m" if k == "min_turn_radius_m" else k): v
+                 for k, v in table.items()}
     unknown = sorted(set(table) - known)
     if unknown:
         raise ValueError(f"aircraft spec {name}: unknown key(s) {', '.join(unknown)}")
@@ -115,7 +119,7 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
     stall = _number(table, name, "stall_speed_mps", 1.0, 150.0)
     cruise = _number(table, name, "cruise_speed_mps", 1.0, 300.0)
     bank_deg = _number(table, name, "bank_limit_deg", 5.0, 75.0)
-    radius = _number(table, name, "min_turn_radius_m", 1.0, 1e5)
+    radius = _number(table, name, "turn_radius_m", 1.0, 1e5)
     n_max = _number(table, name, "max_load_factor", 1.0, 10.0)
     n_limit = _number(table, name, "limit_load_factor", 1.0, 15.0)
     altitude = _number(table, name, "design_altitude_m", 1.0, 20000.0)
@@ -141,7 +145,7 @@ def parse_spec(name: str, table: Mapping[str, Any]) -> AircraftSpec:
 
     bank = math.radians(bank_deg)
     _check_derived(name, "stall_speed_mps", stall, math.sqrt(2.0 * mass * G0 / (RHO0 * area * cl_max)))
-    _check_derived(name, "min_turn_radius_m", radius, cruise**2 / (G0 * math.tan(bank)))
+    _check_derived(name, "turn_radius_m", radius, cruise**2 / (G0 * math.tan(bank)))
     if n_max < 1.0 / math.cos(bank):
         raise ValueError(
             f"aircraft spec {name}: max_load_factor = {n_max!r} is below the "

@@ -13,7 +13,12 @@ import json
 import sys
 from pathlib import Path
 
-from ssm.validation import ConfigError, output_folder, positive_float_arg
+from ssm.validation import (
+    ConfigError,
+    add_turn_radius_option,
+    output_folder,
+    positive_float_arg,
+)
 
 EXIT_NOT_FLYABLE = 3
 
@@ -31,15 +36,15 @@ def add_fly_parser(subparsers) -> argparse.ArgumentParser:
         "coverage, missed monitoring visits, time outside the arena, peak bank, and a "
         "verdict: FLYABLE, DEGRADED or NOT FLYABLE. Format: docs/flight.md.",
         epilog="Examples: ssm fly runs/demo; ssm fly runs/aerosonde --vehicle dubins; "
-        "ssm fly runs/demo --r-c 20 --strict",
+        "ssm fly runs/demo --turn-radius 20 --strict",
     )
     fly.add_argument("plan_or_run", type=Path, metavar="PLAN_OR_RUN",
                      help="run folder (with events.jsonl) or plan JSON file")
     fly.add_argument("--vehicle", metavar="dubins|jsbsim:MODEL",
                      help="vehicle to fly (default: the run's own)")
-    fly.add_argument("--r-c", dest="r_c", type=positive_float_arg, metavar="M",
-                     help="minimum turning radius of the Dubins vehicle, m (default: the "
-                     "run's, the aircraft's measured one, or V^2/(g tan bank limit))")
+    add_turn_radius_option(fly, "minimum turning radius of the Dubins vehicle, m (default: "
+                           "the run's, the aircraft's measured one, or V^2/(g tan bank "
+                           "limit))", positive_float_arg)
     fly.add_argument("--bank-limit", type=positive_float_arg, metavar="DEG",
                      help="bank limit the flight is judged against (default: the "
                      "aircraft's, else 45 deg)")
@@ -104,7 +109,7 @@ def run_fly(args) -> int:
                          args.visit_tolerance)
     except ValueError as exc:
         raise ConfigError(f"--visit-tolerance: {exc}") from None
-    vehicle = resolve(inp.scenario, inp.speed, args.vehicle, args.r_c, args.bank_limit,
+    vehicle = resolve(inp.scenario, inp.speed, args.vehicle, args.turn_radius, args.bank_limit,
                       _wind(args.wind), args.roll_tau)
     show = not args.quiet and sys.stderr.isatty()
     end = max(w.t1 for w in inp.windows)

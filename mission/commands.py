@@ -40,6 +40,7 @@ from mission.qgc_plan import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4, wri
 from mission.wpl import write_wpl
 from ssm.validation import (
     ConfigError,
+    add_turn_radius_option,
     one_line,
     output_file,
     read_text_file,
@@ -128,8 +129,7 @@ def add_export_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--vehicle", metavar="dubins|jsbsim:MODEL",
                    help="aircraft the route is checked on (default: the run's, as ssm fly)")
-    p.add_argument("--r-c", dest="r_c", type=float, metavar="M",
-                   help="its turning radius, m (default: as ssm fly chooses it)")
+    add_turn_radius_option(p, "its turning radius, m (default: as ssm fly chooses it)")
     p.add_argument("--strict", action="store_true",
                    help=f"write nothing and exit {EXIT_NOT_FLYABLE} if a flyability check fails")
     p.set_defaults(func=run_export, resolve_vehicle=None)
@@ -274,8 +274,8 @@ def route_problems(args, scenario, route: np.ndarray, speed: float,
     if resolve is None or len(route) < 2:
         return []
     try:
-        fv = resolve(scenario, speed, args.vehicle, args.r_c, None, None, None)
-    except ValueError as e:  # ConfigError is a ValueError: bad --vehicle / --r-c
+        fv = resolve(scenario, speed, args.vehicle, args.turn_radius, None, None, None)
+    except ValueError as e:  # ConfigError is a ValueError: bad --vehicle / --turn-radius
         raise ExportError(str(e)) from None
     r = fv.turn_radius_m
     who = f"{fv.label} (r_c {r:.1f} m: {fv.sources['turn_radius_m']})"

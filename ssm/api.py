@@ -8,6 +8,7 @@ pandas tables. Everything outside ``ssm.__all__`` is internal and may change.
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +31,7 @@ from ssm.tidy import (
     series_frame,
     targets_frame,
 )
-from ssm.validation import ConfigError
+from ssm.validation import ConfigError, output_folder
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ def run(scenario: Scenario | str | Path, *, overrides: Mapping[str, Any] | None 
     vehicles it names, as ``ssm run`` does; ``overrides`` (dotted keys) and ``seed`` are set
     on it first (``ssm run --set KEY=VALUE --seed N``); with ``out`` also write the run
     folder there."""
-    from ssm.build import run_scenario
+    from ssm.build import check_buildable, run_scenario
 
     changes = dict(overrides or {})
     if seed is not None:
@@ -74,7 +75,14 @@ def run(scenario: Scenario | str | Path, *, overrides: Mapping[str, Any] | None 
         scenario = with_overrides(scenario, changes)
     else:
         scenario = load_scenario(scenario, changes)
-    result = run_scenario(scenario, out_dir=out, progress=progress)
+    check_buildable(scenario)
+    folder = output_folder(out, "out") if out is not None else None
+
+    def warn(lines: list[str]) -> None:  # what ssm run prints, as Python warnings
+        for line in lines:
+            warnings.warn(line, UserWarning, stacklevel=4)
+
+    result = run_scenario(scenario, out_dir=folder, progress=progress, warn=warn)
     arrays = MissionArrays(result.times, result.poses, result.target_cells,
                            result.estimate_cells, result.known, result.belief, result.reward)
     return RunResult(result.summary, **_frames(arrays, grid_for(scenario),

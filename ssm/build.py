@@ -6,6 +6,8 @@ thesis's kinematic one live in ``flight`` (Dubins, JSBSim) and ``mission`` (MAVL
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from ssm.scenario import Scenario
 from ssm.validation import ConfigError
 from ssm.vehicle import KinematicVehicle, Vehicle
@@ -52,13 +54,19 @@ def make_vehicles(scenario: Scenario) -> list[Vehicle]:
     return [KinematicVehicle(a.speed) for _ in range(a.count)]
 
 
-def run_scenario(scenario: Scenario, *, seed=None, out_dir=None, progress: bool = False):
+def run_scenario(scenario: Scenario, *, seed=None, out_dir=None, progress: bool = False,
+                 warn: Callable[[list[str]], None] | None = None):
     """One mission of ``scenario`` flown by the vehicles it names: the one way every caller
     (``ssm run``, the Python API's :func:`ssm.run`, the sweeps' workers) builds and runs a
-    mission. Returns the :class:`ssm.results.MissionResult`."""
+    mission. Once the vehicles are built (a speed an aircraft cannot trim at is refused
+    first), ``warn`` gets :func:`flyability_warnings`. Returns the
+    :class:`ssm.results.MissionResult`."""
     from ssm.runner import run_mission
 
-    return run_mission(scenario, seed=seed, vehicles=make_vehicles(scenario), out_dir=out_dir,
+    vehicles = make_vehicles(scenario)
+    if warn is not None:
+        warn(flyability_warnings(scenario))
+    return run_mission(scenario, seed=seed, vehicles=vehicles, out_dir=out_dir,
                        progress=progress)
 
 
@@ -146,7 +154,7 @@ def fly_vehicle(
     kind, _, arg = label.partition(":")
     sources = {"vehicle": "--vehicle" if vehicle else (
         f"the run's agents.vehicle = '{run_vehicle}'" if label == run_vehicle else
-        "--r-c or --roll-tau (a Dubins vehicle)" if dubins_options else
+        "--turn-radius or --roll-tau (a Dubins vehicle)" if dubins_options else
         f"default for a run on '{run_vehicle}' (no turning limit of its own)")}
     aircraft = arg if kind == "jsbsim" else (
         scenario.agents.vehicle_arg if run_kind == "jsbsim" and scenario is not None else "")
@@ -190,7 +198,7 @@ def fly_vehicle(
         if problem:
             raise ConfigError(f"wind {wind[0]:g},{wind[1]:g} ({sources['wind_mps']}) {problem}")
 
-        for given, option in ((turn_radius, "--r-c"), (roll_tau_s, "--roll-tau")):
+        for given, option in ((turn_radius, "--turn-radius"), (roll_tau_s, "--roll-tau")):
             if given is not None:
                 raise ConfigError(f"{option} = {given:g} is not allowed with --vehicle "
                                   f"'{label}'; allowed: with --vehicle dubins (the JSBSim "
@@ -225,7 +233,7 @@ def fly_vehicle(
     if not (math.isfinite(tau) and tau >= 0):
         raise ConfigError(f"--roll-tau = {tau!r} is not allowed; allowed: a time >= 0 s")
     if turn_radius is not None:
-        r_c, sources["turn_radius_m"] = turn_radius, "--r-c"
+        r_c, sources["turn_radius_m"] = turn_radius, "--turn-radius"
     elif run_kind == "dubins" and scenario is not None:
         r_c, sources["turn_radius_m"] = scenario.agents.turn_radius, "the run's agents.turn_radius"
     elif aircraft:
@@ -235,7 +243,7 @@ def fly_vehicle(
         r_c = speed * speed / (STANDARD_GRAVITY * math.tan(math.radians(bank)))
         sources["turn_radius_m"] = f"V^2 / (g tan bank) at {speed:g} m/s and {bank:g} deg"
     if not (math.isfinite(r_c) and 0 < r_c <= MAX_FLY_TURN_RADIUS_M):
-        raise ConfigError(f"--r-c = {r_c:g} is not allowed; allowed: a radius in (0, "
+        raise ConfigError(f"--turn-radius = {r_c:g} is not allowed; allowed: a radius in (0, "
                           f"{MAX_FLY_TURN_RADIUS_M:g}] m")
 
     guidance = {}

@@ -193,15 +193,14 @@ def run_folder_name(scenario) -> str:
 
 
 def cmd_run(args) -> int:
-    from ssm.build import check_buildable, flyability_warnings, run_scenario
+    from ssm.build import check_buildable, run_scenario
     from ssm.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
     check_buildable(scenario)
-    _warn(flyability_warnings(scenario))
     out = output_folder(args.out or Path("runs") / run_folder_name(scenario), "--out")
     progress = not args.quiet and sys.stderr.isatty()
-    result = run_scenario(scenario, out_dir=out, progress=progress)
+    result = run_scenario(scenario, out_dir=out, progress=progress, warn=_warn)
     s = result.summary
     pt = s["planning_time_s"]
     rows = [

@@ -308,6 +308,24 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 # ------------------------------------------------------------- command-line arguments
 
 
+def add_turn_radius_option(parser, help: str, type: Callable[[str], float] = float) -> None:
+    """``--turn-radius M`` (dest ``turn_radius``): the one name of the turning radius on
+    every command (scenario key ``agents.turn_radius``, outputs ``turn_radius_m``); the old
+    ``--r-c`` still works, with a one-line deprecation warning."""
+    import argparse
+    import sys
+
+    class _Deprecated(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            print(f"{parser.prog}: warning: {option_string} is deprecated; use --turn-radius",
+                  file=sys.stderr)
+            setattr(namespace, self.dest, values)
+
+    parser.add_argument("--turn-radius", dest="turn_radius", type=type, metavar="M", help=help)
+    parser.add_argument("--r-c", dest="turn_radius", type=type, action=_Deprecated,
+                        help=argparse.SUPPRESS)
+
+
 def positive_float_arg(text: str) -> float:
     """argparse ``type=``: a finite number > 0 (argparse prints the one-line error)."""
     import argparse

@@ -128,6 +128,6 @@ def test_dubins_options_on_a_jsbsim_run_fly_a_dubins_model_and_are_refused_with_
     fv = fly_vehicle(inp.scenario, inp.speed, turn_radius=30.0)
     assert (fv.label, fv.turn_radius_m) == ("dubins", 30.0)
     assert fv.bank_limit_deg == pytest.approx(45.0)  # still the Aerosonde's limit
-    with pytest.raises(ConfigError, match="--r-c = 30 is not allowed with --vehicle "
+    with pytest.raises(ConfigError, match="--turn-radius = 30 is not allowed with --vehicle "
                                           "'jsbsim:aerosonde'"):
         fly_vehicle(inp.scenario, inp.speed, "jsbsim:aerosonde", turn_radius=30.0)

@@ -112,7 +112,7 @@ def test_ssm_fly_on_a_real_run_writes_the_report_and_the_figure(kinematic_run, t
                                                                  capsys, monkeypatch):
     out = tmp_path / "fly"
     monkeypatch.chdir(tmp_path)  # from another folder: the run's own scenario.json is used
-    assert run_fly(fly_args(str(kinematic_run), "--r-c", "5", "--roll-tau", "0", "--out",
+    assert run_fly(fly_args(str(kinematic_run), "--turn-radius", "5", "--roll-tau", "0", "--out",
                             str(out))) == 0
     rep = json.loads((out / "flyability.json").read_text())
     assert (out / "flyability.png").stat().st_size > 10_000
@@ -120,7 +120,7 @@ def test_ssm_fly_on_a_real_run_writes_the_report_and_the_figure(kinematic_run, t
     ag = rep["agents"][0]
     assert ag["plans"] == replans
     assert rep["grid"]["source"].endswith("scenario.json")
-    assert rep["vehicle"]["sources"]["turn_radius_m"] == "--r-c"
+    assert rep["vehicle"]["sources"]["turn_radius_m"] == "--turn-radius"
     assert 0.0 < ag["cross_track_m"]["rms"] <= ag["cross_track_m"]["max"]
     assert 0.0 < ag["coverage"]["timed_fraction"] <= ag["coverage"]["mission_fraction"] <= 1.0
     # a 5 m turn at 20 m/s needs 83 deg of bank: beyond the 45 deg default limit
@@ -147,10 +147,10 @@ def test_a_kinematic_run_is_re_flown_at_the_bank_limit_by_default(kinematic_run)
 def test_strict_exits_3_when_not_flyable_and_0_otherwise(tmp_path, capsys):
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10, 10], [90, 10], [90, 20],
                                                             [10, 20]]]})
-    assert main(["fly", str(plan), "--r-c", "40", "--strict", "--no-figure"]) == EXIT_NOT_FLYABLE
-    assert main(["fly", str(plan), "--r-c", "40", "--no-figure"]) == 0
+    assert main(["fly", str(plan), "--turn-radius", "40", "--strict", "--no-figure"]) == EXIT_NOT_FLYABLE
+    assert main(["fly", str(plan), "--turn-radius", "40", "--no-figure"]) == 0
     straight = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10, 42], [90, 42]]]})
-    assert main(["fly", str(straight), "--r-c", "5", "--strict", "--no-figure"]) == 0
+    assert main(["fly", str(straight), "--turn-radius", "5", "--strict", "--no-figure"]) == 0
     assert "verdict   FLYABLE" in capsys.readouterr().out
 
 
@@ -213,7 +213,7 @@ def test_bad_plan_files_are_refused_with_one_line(tmp_path, data, message):
 def test_bad_vehicles_and_limits_are_refused_with_one_line(tmp_path):
     plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[0, 0], [50, 0]]]})
     with pytest.raises(SystemExit):
-        fly_args(str(plan), "--r-c", "-5")
+        fly_args(str(plan), "--turn-radius", "-5")
     for kw, why in [({"vehicle": "dubins:7"}, "allowed: 'dubins' or 'jsbsim:MODEL'"),
                     ({"vehicle": "jsbsim:nope"}, "unknown aircraft model 'nope'; available"),
                     ({"bank_limit_deg": 95.0}, r"allowed: \(0, 90\) deg")]:
@@ -244,3 +244,14 @@ def test_a_vehicle_path_model_run_is_judged_against_the_flight_it_planned(tmp_pa
     as_agile = assess(replace(inp, path_radius_m=0.0), fv)["agents"][0]
     assert as_agile["coverage"]["timed_fraction"] < 0.9
     assert as_agile["cross_track_m"]["rms"] > 5.0
+
+
+def test_the_old_r_c_option_still_works_with_a_deprecation_warning(tmp_path, capsys):
+    """One name per quantity: --turn-radius on every command; the old --r-c is a warning."""
+    plan = write_plan(tmp_path, {"speed": 20.0, "paths": [[[10, 42], [90, 42]]]})
+    assert main(["fly", str(plan), "--r-c", "5", "--no-figure"]) == 0
+    captured = capsys.readouterr()
+    assert "--r-c is deprecated; use --turn-radius" in captured.err
+    assert "turn_radius_m" not in captured.err and "verdict" in captured.out
+    assert main(["fly", str(plan), "--turn-radius", "5", "--no-figure"]) == 0
+    assert "deprecated" not in capsys.readouterr().err

@@ -172,6 +172,6 @@ def test_a_huge_fly_radius_is_refused(capsys):
     from ssm.build import fly_vehicle
     from ssm.validation import ConfigError
 
-    with pytest.raises(ConfigError, match=r"--r-c = 1e\+09 is not allowed; allowed: a radius "
+    with pytest.raises(ConfigError, match=r"--turn-radius = 1e\+09 is not allowed; allowed: a radius "
                                           r"in \(0, 100000\] m"):
         fly_vehicle(None, 20.0, "dubins", turn_radius=1e9)

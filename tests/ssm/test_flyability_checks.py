@@ -107,6 +107,6 @@ def test_export_checks_the_route_on_the_runs_aircraft_and_strict_refuses(
     # a radius that fits: no warning about legs or acceptance (the route still has the
     # points outside the arena where the r_c 40 m vehicle was when it replanned)
     assert main(["export", str(dubins40_run), "--format", "wpl", "--out", str(out),
-                 "--r-c", "0.5", "--origin", "47.4,8.5,500"]) == 0
+                 "--turn-radius", "0.5", "--origin", "47.4,8.5,500"]) == 0
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "outside the arena" in err
