@@ -212,7 +212,7 @@ def test_export_checks_a_vehicle_plan_against_the_acceptance_radius_it_was_plann
                                         "agents.turn_radius": 20.0,
                                         "planner.name": "reactive",
                                         "planner.path_model": model})
-        args = SimpleNamespace(resolve_vehicle=fly_vehicle, vehicle=None, r_c=None,
+        args = SimpleNamespace(resolve_vehicle=fly_vehicle, vehicle=None, turn_radius=None,
                                acceptance_radius=acceptance)
         problems = route_problems(args, scenario, route, 20.0, None)
         if expect is None:
