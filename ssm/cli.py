@@ -85,6 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--planners", help="with --vary: the planners to compare, comma "
                        "separated (default the scenario's own)")
     sweep.add_argument("--name", help="with --vary: the study's name (default SCENARIO-vary)")
+    sweep.add_argument("--planner-set", action="append", default=[],
+                       metavar="PLANNER.KEY=VALUE", help="with --vary: one planner's setting "
+                       "(repeatable), as [planner_settings.PLANNER] KEY = VALUE in a file, "
+                       "e.g. --planner-set reactive.iterations=150")
+    sweep.add_argument("--seed", type=int, help="with --vary: the study's seed (default the "
+                       "scenario's)")
     sweep.add_argument("--cases", type=cases_arg, help="cases per cell and planner "
                        "(overrides the file's 'cases')")
     sweep.add_argument("--workers", type=positive_int_arg,
@@ -178,7 +184,7 @@ def _overrides(args) -> dict:
         out["agents.vehicle"] = args.vehicle
     if getattr(args, "planner", None):
         out["planner.name"] = args.planner
-    if getattr(args, "seed", None) is not None:
+    if getattr(args, "seed", None) is not None and not getattr(args, "vary", None):
         out["seed"] = args.seed
     if getattr(args, "duration", None) is not None:
         out["time.duration"] = args.duration
@@ -303,15 +309,31 @@ def _study(args):
                           "file (give its axes in [axes])")
     vary = dict(vary_option(t) for t in args.vary)
     planners = tuple(p.strip() for p in (args.planners or "").split(",") if p.strip())
+    settings: dict[str, dict] = {}
+    for text in args.planner_set:
+        key, value = set_option(text)
+        planner, _, setting = key.partition(".")
+        if not setting:
+            raise ConfigError(f"--planner-set {text!r} is not allowed; allowed: "
+                              "PLANNER.KEY=VALUE, e.g. reactive.iterations=150")
+        settings.setdefault(planner, {})[setting] = value
     return study_of_scenario(args.experiment, vary, planners=planners,
                              cases=args.cases or 30, overrides=_overrides(args),
-                             name=args.name)
+                             name=args.name, seed=args.seed, planner_settings=settings)
 
 
 def cmd_sweep(args) -> int:
     from ssm.experiment import load_experiment
     from ssm.sweep import run_sweep
 
+    if not args.vary:
+        given = [o for o, v in (("--seed", args.seed), ("--planners", args.planners),
+                                ("--planner-set", args.planner_set), ("--name", args.name))
+                 if v not in (None, [])]
+        if given:
+            raise ConfigError(f"{given[0]} is for a one-command study (--vary); an "
+                              "experiment file gives its seed, planners, planner_settings "
+                              "and name itself")
     exp = _study(args) if args.vary else load_experiment(args.experiment, _overrides(args))
     out = output_folder(args.out or Path("results") / exp.name, "--out")
     if args.dry_run:

@@ -325,6 +325,9 @@ def _read_axes(raw: Any) -> tuple[Axis, ...]:
                     raise ConfigError(f"{key} has an empty table; allowed: dotted scenario keys")
                 settings.append(flat)
                 labels.append(label if label is not None else _label(flat))
+            elif name == TURN_RADIUS_AXIS:
+                settings.append(_turn_radius_setting(key, v))
+                labels.append(v)
             else:
                 settings.append({name: v})
                 labels.append("inf" if isinstance(v, float) and math.isinf(v) else v)
@@ -332,6 +335,21 @@ def _read_axes(raw: Any) -> tuple[Axis, ...]:
             raise ConfigError(f"{key} has repeated values {describe(labels)}; allowed: distinct")
         axes.append(Axis(name, tuple(settings), tuple(labels)))
     return tuple(axes)
+
+
+TURN_RADIUS_AXIS = "turn_radius"  # the turning radius as a study's axis (a quantity, not a key)
+
+
+def _turn_radius_setting(key: str, value: Any) -> dict[str, Any]:
+    """An axis ``turn_radius = [0, 5, ...]`` (m): 0 is the thesis's vehicle, which turns on
+    the spot (kinematic); r > 0 the Dubins vehicle of minimum turning radius r."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and value >= 0):
+        raise ConfigError(f"{key} value {describe(value)} is not allowed; allowed: a turning "
+                          "radius in m, 0 for the kinematic vehicle")
+    if value == 0:
+        return {"agents.vehicle": "kinematic"}
+    return {"agents.vehicle": "dubins", "agents.turn_radius": float(value)}
 
 
 def _flatten_axes(raw: dict[str, Any]) -> dict[str, Any]:
@@ -491,11 +509,13 @@ def _check_every_cell(exp: Experiment) -> None:
 def study_of_scenario(scenario: str | Path, vary: dict[str, list[Any]], *,
                       planners: tuple[str, ...] = (), cases: int = 30,
                       overrides: dict[str, Any] | None = None, name: str | None = None,
-                      seed: int | None = None) -> Experiment:
+                      seed: int | None = None,
+                      planner_settings: dict[str, dict[str, Any]] | None = None) -> Experiment:
     """A one-command study (``ssm sweep SCENARIO --vary KEY=V1,V2,...``): the experiment
     whose axes are the dotted scenario keys of ``vary`` with their values, over
-    ``planners`` (default the scenario's own), the same as an experiment file with those
-    ``[axes]`` would be; a line figure and a table of its metric against the first axis."""
+    ``planners`` (default the scenario's own) with ``planner_settings`` and ``seed`` (default
+    the scenario's), the same as an experiment file with those ``[axes]`` would be; a line
+    figure and a table of its metric against the first axis."""
     p = Path(scenario)
     doc = load_toml(p)
     base = apply_overrides(doc, overrides or {})
@@ -516,6 +536,7 @@ def study_of_scenario(scenario: str | Path, vary: dict[str, list[Any]], *,
         "metrics": [metric, "planning_time_s.mean"],
         "set": dict(overrides or {}),
         "axes": {k: list(v) for k, v in vary.items()},
+        "planner_settings": dict(planner_settings or {}),
         "figures": [{"name": "study", "metric": metric, "x": first, "series": "planner",
                      "kind": "line", "panels": [k for k in vary if k != first][:2]}],
         "tables": [{"name": "study", "metric": metric, "rows": "planner", "columns": first}],
