@@ -112,7 +112,7 @@ def test_load_results_is_one_row_per_mission_with_axes_metrics_and_timings():
     rows = con.execute("select key, metrics, timing from results").fetchall()
     con.close()
     assert len(df) == len(rows)
-    assert {"key", "planner", "case", "status", "r_c", "average_reward",
+    assert {"key", "planner", "case", "status", "turn_radius", "average_reward",
             "timing.wall_time_s"} <= set(df.columns)
     key, metrics, timing = rows[0]
     row = df.set_index("key").loc[key]

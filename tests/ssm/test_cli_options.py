@@ -77,6 +77,41 @@ planners = ["greedy", "reactive"]
     assert len(file_rows) == 4 and file_rows == vary_rows
 
 
+TURNING_RADIUS_STUDY = [  # the one command of examples/experiments/turning_radius.toml
+    "--name", "turning_radius", "--seed", "2016", "--vary", "turn_radius=0,5,10,20,40,80",
+    "--planners", "reactive,fsoa,greedy", "--planner-set", "reactive.iterations=150",
+    "--planner-set", "reactive.samples=16", "--planner-set", "fsoa.iterations=150",
+    "--set", "planner.path_model=agile"]
+
+
+def test_the_turning_radius_study_is_one_command(tmp_path):
+    """docs/turning-radius.md's study (examples/experiments/turning_radius.toml) swept by one
+    ``ssm sweep SCENARIO --vary turn_radius=...`` command: the same store rows (here its
+    first case of each cell, on a 10 s mission, both ways)."""
+    short = ["--set", "time.duration=10", "--cases", "1", "--quiet"]
+    exp = ROOT / "examples" / "experiments" / "turning_radius.toml"
+    assert main(["sweep", str(exp), *short, "--out", str(tmp_path / "file")]) == 0
+    assert main(["sweep", str(CASE), *TURNING_RADIUS_STUDY, *short,
+                 "--out", str(tmp_path / "one")]) == 0
+    file_rows = _rows(tmp_path / "file" / "results.sqlite")
+    assert len(file_rows) == 18 and file_rows == _rows(tmp_path / "one" / "results.sqlite")
+    # and against the committed store: the same case keys
+    committed = _rows(ROOT / "docs" / "results" / "turning_radius.sqlite")
+    assert set(file_rows) <= set(committed)
+
+
+def test_a_turning_radius_axis_flies_the_kinematic_vehicle_at_0(tmp_path):
+    from ssm.experiment import load_experiment
+    from ssm.scenario import scenario_from_dict
+
+    exp = load_experiment(ROOT / "examples" / "experiments" / "turning_radius.toml")
+    vehicles = {c.cell["turn_radius"]: scenario_from_dict(c.scenario).agents
+                for c in exp.case_list(1)}
+    assert vehicles[0].vehicle == "kinematic"
+    assert vehicles[20].vehicle == "dubins" and vehicles[20].turn_radius == 20.0
+    assert main(["sweep", str(CASE), "--vary", "turn_radius=-3,5", "--dry-run"]) == 2
+
+
 def test_dry_run_counts_missions_and_estimates_from_the_stored_timings(tmp_path, capsys):
     out = tmp_path / "vary"
     args = ["sweep", str(CASE), "--vary", "agents.turn_radius=10,20", *STUDY, "--out", str(out)]
@@ -90,6 +125,8 @@ def test_dry_run_counts_missions_and_estimates_from_the_stored_timings(tmp_path,
 
 
 def test_vary_refuses_an_experiment_file_and_bad_values(capsys):
+    assert main(["sweep", str(CASE), "--seed", "3", "--dry-run"]) == 2
+    assert "--seed is for a one-command study" in capsys.readouterr().err
     exp = ROOT / "examples" / "experiments" / "turning_radius.toml"
     assert main(["sweep", str(exp), "--vary", "agents.turn_radius=1,2", "--dry-run"]) == 2
     assert "--vary takes a scenario file" in capsys.readouterr().err
@@ -110,13 +147,13 @@ def test_report_formats_are_one_row_per_mission_with_exact_metrics(tmp_path, fmt
     assert len(frame) == len(rows)
     got = dict(zip(frame["key"], frame["average_reward"]))
     assert all(got[k] == m["average_reward"] for k, m in rows.items())
-    assert {"planner", "case", "status", "r_c", "timing.wall_time_s"} <= set(frame.columns)
+    assert {"planner", "case", "status", "turn_radius", "timing.wall_time_s"} <= set(frame.columns)
 
 
 def test_report_csv_goes_to_standard_output_and_parquet_needs_a_file(capsys):
     store = ROOT / "docs" / "results" / "turning_radius.sqlite"
     assert main(["report", str(store), "--format", "csv"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("key,planner,case,status,error,r_c,") and len(lines) == 181
+    assert lines[0].startswith("key,planner,case,status,error,turn_radius,") and len(lines) == 181
     assert main(["report", str(store), "--format", "parquet"]) == 2
     assert "--out FILE" in capsys.readouterr().err

@@ -32,7 +32,7 @@ from ssm.sweep import run_case, tasks_for
      {"r_c": 20, "path": "vehicle"}),
     # the thesis's agile planners on the Dubins vehicle, swept again under D64 and D65
     ("fig5_9_quick", ("dynamic",), 1, "average_uncertainty", {}),
-    ("turning_radius", ("reactive",), 1, "average_reward", {"r_c": 80}),
+    ("turning_radius", ("reactive",), 1, "average_reward", {"turn_radius": 80}),
 ])
 def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric, cell):
     exp = load_experiment(f"examples/experiments/{store}.toml")
