@@ -23,6 +23,7 @@ from ssm.validation import (
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 REPORT_FORMATS = ("markdown", "csv", "json", "parquet")
+RUN_TABLES = ("agents", "targets", "series", "events")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -122,6 +123,23 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--out", type=Path, help="write to this file instead (markdown: "
                         "instead of report.md beside the store)")
     report.set_defaults(func=cmd_report)
+
+    tables = sub.add_parser(
+        "tables",
+        help="a run folder's tidy tables (long form, metres)",
+        description="Write one tidy table of RUN (a run folder): agents (t, agent, x, y, "
+        "course), targets (t, target, x, y and known / est_x / est_y / belief, or seen / "
+        "uncertainty), series (t, reward, ...) or events; positions in metres. The same "
+        "tables as ssm.load_run (docs/api.md).",
+    )
+    tables.add_argument("run", type=Path, help="run folder (with summary.json and trace.csv)")
+    tables.add_argument("--table", choices=RUN_TABLES, default="targets")
+    tables.add_argument("--format", choices=REPORT_FORMATS[1:], default="csv",
+                        help="csv (default), json (one object per line) or parquet (needs "
+                        "--out)")
+    tables.add_argument("--out", type=Path, help="write to this file instead of standard "
+                        "output")
+    tables.set_defaults(func=cmd_tables)
 
     plot = sub.add_parser(
         "plot",
@@ -370,24 +388,12 @@ def cmd_report(args) -> int:
     from ssm.report import render_report
 
     fmt = args.format or "markdown"
-    if fmt == "parquet" and args.out is None:
-        raise ConfigError("--format parquet is binary; allowed: with --out FILE")
-    out_file = output_file(args.out, "--out") if args.out is not None else None
+    out_file = _table_file(args, fmt)
     path, exp, rows = _open_store(args.results)
     if fmt != "markdown":
         from ssm.tidy import results_frame
 
-        frame = results_frame(rows)
-        if fmt == "parquet":
-            frame.to_parquet(out_file, index=False)
-        else:
-            text = frame.to_csv(index=False) if fmt == "csv" else _json_lines(frame)
-            if out_file is None:
-                print(text, end="")
-            else:
-                out_file.write_text(text)
-        if out_file is not None:
-            print(f"{len(frame)} missions written to {out_file}")
+        _write_frame(results_frame(rows), fmt, out_file, "missions")
         return EXIT_OK
     text = render_report(exp, rows)
     if out_file is not None:
@@ -404,6 +410,37 @@ def cmd_report(args) -> int:
         print(f"\n(not written to {out}: {exc.strerror or exc})")
     else:
         print(f"\n(written to {out})")
+    return EXIT_OK
+
+
+def _table_file(args, fmt: str) -> Path | None:
+    """``--out`` checked before any work (parquet is binary: it needs one)."""
+    if fmt == "parquet" and args.out is None:
+        raise ConfigError("--format parquet is binary; allowed: with --out FILE")
+    return output_file(args.out, "--out") if args.out is not None else None
+
+
+def _write_frame(frame, fmt: str, out_file: Path | None, what: str) -> None:
+    """A data frame as csv, JSON lines or parquet, to ``out_file`` or standard output."""
+    if fmt == "parquet":
+        frame.to_parquet(out_file, index=False)
+    else:
+        text = frame.to_csv(index=False) if fmt == "csv" else _json_lines(frame)
+        if out_file is None:
+            print(text, end="")
+            return
+        out_file.write_text(text)
+    print(f"{len(frame)} {what} written to {out_file}")
+
+
+def cmd_tables(args) -> int:
+    from ssm.api import load_run
+
+    out_file = _table_file(args, args.format)
+    frame = getattr(load_run(args.run), args.table)
+    if args.table == "events" and "paths" in frame.columns:
+        frame = frame.drop(columns="paths")  # the plans' waypoints: events.jsonl keeps them
+    _write_frame(frame, args.format, out_file, "rows")
     return EXIT_OK
 
 

@@ -157,3 +157,25 @@ def test_report_csv_goes_to_standard_output_and_parquet_needs_a_file(capsys):
     assert lines[0].startswith("key,planner,case,status,error,turn_radius,") and len(lines) == 181
     assert main(["report", str(store), "--format", "parquet"]) == 2
     assert "--out FILE" in capsys.readouterr().err
+
+
+def test_tables_writes_a_run_folders_tidy_tables(tmp_path, capsys):
+    import io
+
+    import ssm
+
+    run = tmp_path / "run"
+    assert main(["run", str(CASE), "--duration", "10", "--no-figures", "--quiet", "--out",
+                 str(run)]) == 0
+    capsys.readouterr()
+    loaded = ssm.load_run(run)
+    for table in ("agents", "targets", "series"):
+        assert main(["tables", str(run), "--table", table]) == 0
+        got = pd.read_csv(io.StringIO(capsys.readouterr().out))
+        pd.testing.assert_frame_equal(got, getattr(loaded, table), check_dtype=False)
+    assert main(["tables", str(run), "--table", "events", "--format", "parquet", "--out",
+                 str(tmp_path / "e.parquet")]) == 0
+    events = pd.read_parquet(tmp_path / "e.parquet")
+    assert len(events) == len(loaded.events) and "paths" not in events.columns
+    assert main(["tables", str(tmp_path), "--table", "agents"]) == 2  # not a run folder
+    assert "no summary.json" in capsys.readouterr().err
