@@ -34,7 +34,7 @@ from ssm.recording import EvasiveTraceWriter, EventLog
 from ssm.results import OccupancyRecord, Snapshot
 from ssm.scenario import Scenario
 from ssm.sensor import NOT_SEEN, sensor_for
-from ssm.targets import scatter_targets
+from ssm.targets import initial_cells
 from ssm.vehicle import Forecasting
 
 
@@ -51,10 +51,7 @@ class EvasiveTargets:
         self.grid, self.rngs, self.dt = grid, rngs, s.time.dt
         m, n, steps = s.agents.count, s.targets.count, s.time.steps
         self.occupancy_model = model = occupancy_model(grid, s.targets.speed, self.dt)
-        if s.targets.initial is not None:
-            self.true_cells = grid.cells_at(np.array(s.targets.initial))
-        else:
-            self.true_cells = scatter_targets(grid, n, rngs["targets_init"])
+        self.true_cells = initial_cells(s.targets, grid, rngs["targets_init"])
         if s.targets.prior == "known":  # section 5.6.1: "initial locations are known"
             self.maps = OccupancyMaps.at_cells(model, self.true_cells)
         else:

@@ -23,7 +23,7 @@ from ssm.recording import EventLog, TraceWriter
 from ssm.results import Snapshot
 from ssm.scenario import Scenario
 from ssm.sensor import sensor_for
-from ssm.targets import move_table, scatter_targets
+from ssm.targets import initial_cells, move_table
 
 
 class RandomTargets:
@@ -38,10 +38,7 @@ class RandomTargets:
         self.grid, self.rngs, self.dt = grid, rngs, s.time.dt
         n, steps = s.targets.count, s.time.steps
         self.table = move_table(grid, s.targets.p_stay)
-        if s.targets.initial is not None:
-            self.true_cells = grid.cells_at(np.array(s.targets.initial))
-        else:
-            self.true_cells = scatter_targets(grid, n, rngs["targets_init"])
+        self.true_cells = initial_cells(s.targets, grid, rngs["targets_init"])
         known = s.targets.prior == "known"
         # each agent's own state (chapter 6), or the mission's only (one planner for all)
         self.states = SubjectiveStates(self.table, n, grid, s.belief.loss_threshold,

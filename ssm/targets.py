@@ -9,11 +9,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ssm.grid import N1_OFFSETS, NEIGHBOUR_OFFSETS, Grid
+
+if TYPE_CHECKING:
+    from ssm.scenario import TargetConfig
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -101,3 +105,11 @@ def _predictor(table: MoveTable) -> sp.csr_matrix:
 def scatter_targets(grid: Grid, count: int, rng: np.random.Generator) -> np.ndarray:
     """Initial cells of ``count`` targets scattered uniformly at random (section 4.5.1)."""
     return rng.integers(0, grid.n_cells, size=count)
+
+
+def initial_cells(targets: TargetConfig, grid: Grid, rng: np.random.Generator) -> np.ndarray:
+    """The targets' cells at t = 0: where ``targets.initial`` puts them, else scattered
+    (:func:`scatter_targets`); ``targets`` is a scenario's target table."""
+    if targets.initial is not None:
+        return grid.cells_at(np.array(targets.initial))
+    return scatter_targets(grid, targets.count, rng)
