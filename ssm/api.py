@@ -105,10 +105,10 @@ def load_run(folder: str | Path) -> RunResult:
     if not trace.is_file():
         raise ConfigError(f"{folder} has no trace.csv (the run had output.trace = false); "
                           "its summary is in summary.json")
-    kind = scenario.targets.kind
-    arrays = arrays_from_trace(trace, grid_for(scenario), kind, scenario.time.dt)
+    kind, grid = scenario.targets.kind, grid_for(scenario)
+    arrays = arrays_from_trace(trace, grid, kind, scenario.time.dt)
     events = folder / "events.jsonl"
-    return RunResult(summary, **_frames(arrays, grid_for(scenario), kind),
+    return RunResult(summary, **_frames(arrays, grid, kind),
                      events=events_frame(read_events(events) if events.is_file() else []),
                      folder=folder)
 

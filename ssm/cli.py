@@ -103,8 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(sweep)
     sweep.add_argument("--dry-run", action="store_true",
                        help="print the cells, the missions, what the store holds and an "
-                       "estimate of the CPU time (from the store's timings, else a probe of "
-                       "one mission per planner); run nothing else")
+                       "estimate of the compute for the rest (from the store's timings, "
+                       "else a probe of one mission per planner); run nothing else")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=cmd_sweep)
 
@@ -264,9 +264,7 @@ def _warn(lines: list[str]) -> None:
 def cmd_check(args) -> int:
     from ssm.build import check_vehicles, flyability_warnings, path_radius_of
     from ssm.scenario import load_scenario
-    from ssm.validation import load_toml
-
-    if isinstance(load_toml(args.scenario).get("scenario"), str):  # an experiment file
+    if _is_experiment_file(args.scenario):
         return _check_experiment(args)
     s = load_scenario(args.scenario, _overrides(args))
     check_vehicles(s)
@@ -287,6 +285,14 @@ def cmd_check(args) -> int:
         flush=True)
     _warn(warnings)
     return EXIT_OK
+
+
+def _is_experiment_file(path: Path) -> bool:
+    """An experiment file names its base scenario at the top (``scenario = "..."``); a
+    scenario file does not."""
+    from ssm.validation import load_toml
+
+    return isinstance(load_toml(path).get("scenario"), str)
 
 
 def _check_experiment(args) -> int:
@@ -320,9 +326,8 @@ def vary_option(text: str) -> tuple[str, list]:
 
 def _study(args):
     from ssm.experiment import study_of_scenario
-    from ssm.validation import load_toml
 
-    if isinstance(load_toml(args.experiment).get("scenario"), str):
+    if _is_experiment_file(args.experiment):
         raise ConfigError(f"--vary takes a scenario file; {args.experiment} is an experiment "
                           "file (give its axes in [axes])")
     vary = dict(vary_option(t) for t in args.vary)
