@@ -3,8 +3,12 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# the planning kernels, compiled into numba's cache at install (again after an edit of one)
+KERNELS := $(VENV)/.kernels
+KERNEL_SOURCES := ssm/planners/jit.py ssm/planners/warm_up.py ssm/planners/kernels.py \
+	ssm/planners/evasive_kernels.py ssm/planners/curve_kernels.py
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,16 +16,40 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
-	@echo "The thesis's chapter 4 case study with the heuristic reactive planner (the first run"
-	@echo "compiles the planning kernels, 20-35 s; they are cached afterwards)."
+# about 70 s of one core once, instead of in the first run of every planner (and of every
+# sweep worker); harmless where the cache cannot be written (docs/performance.md "First run")
+$(KERNELS): $(STAMP) $(KERNEL_SOURCES)
+	$(BIN)/python -m ssm.planners.warm_up
+	touch $(KERNELS)
+
+demo: $(KERNELS)
+	@echo "The thesis's chapter 4 case study with the heuristic reactive planner."
 	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --out runs/demo
 
-test: $(STAMP)
+test: $(KERNELS)
 	$(BIN)/python -m pytest -q
 
-bench: $(STAMP)
+bench: $(KERNELS)
 	$(BIN)/python benchmarks/run_all.py
+
+# docs/figures/ redrawn: every study's figure from its committed store (nothing recomputed),
+# and the case studies' run figures and replay from fresh runs (docs/figures.md)
+STORES := aircraft_scale10 fig4_18 fig5_8 fig6_5 fig6_12 fig6_13 fig6_14 fig6_15 fig6_16 \
+	turning_radius turning_radius_ch5 turning_radius_path_models
+figures: $(KERNELS)
+	for s in $(STORES); do $(BIN)/ssm plot docs/results/$$s.sqlite --out docs/figures || exit 1; done
+	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --out runs/figures/ch4 --quiet
+	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --vehicle dubins \
+		--set agents.turn_radius=20 --out runs/figures/ch4_dubins --quiet
+	$(BIN)/ssm run examples/chapter5_case_study.toml --seed 1 --out runs/figures/ch5 --quiet
+	$(BIN)/ssm run examples/chapter6_random_case_study.toml --seed 1 --out runs/figures/ch6 --quiet
+	cp runs/figures/ch4/arena.png docs/figures/chapter4_arena.png
+	cp runs/figures/ch4/belief.png docs/figures/chapter4_belief.png
+	cp runs/figures/ch4_dubins/arena.png docs/figures/chapter4_dubins_arena.png
+	cp runs/figures/ch5/occupancy.png docs/figures/chapter5_occupancy.png
+	cp runs/figures/ch5/uncertainty.png docs/figures/chapter5_uncertainty.png
+	cp runs/figures/ch6/arena.png docs/figures/chapter6_arena.png
+	$(BIN)/ssm animate runs/figures/ch4 --out docs/figures/chapter4_replay.gif --speed 20 --fps 8 --dpi 80 --quiet
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -18,7 +18,7 @@ import pandas as pd
 
 from ssm.experiment import Experiment, load_experiment
 from ssm.grid import Grid, grid_for
-from ssm.results import MissionResult
+from ssm.results import MissionResult, mission_arrays
 from ssm.run_folder import scenario_of_run
 from ssm.scenario import Scenario, load_scenario, with_overrides
 from ssm.tidy import (
@@ -60,15 +60,16 @@ def _frames(arrays: MissionArrays, grid: Grid, kind: str) -> dict[str, pd.DataFr
 
 
 def run(scenario: Scenario | str | Path, *, overrides: Mapping[str, Any] | None = None,
-        seed: int | None = None, out: str | Path | None = None,
+        seed: int | None = None, out: str | Path | None = None, figures: bool = False,
         progress: bool = False) -> RunResult:
     """Run one mission of ``scenario`` (a :class:`Scenario` or a scenario file) with the
     vehicles it names, as ``ssm run`` does; ``overrides`` (dotted keys) and ``seed`` are set
     on it first (``ssm run --set KEY=VALUE --seed N``); with ``out`` also write the run
-    folder there."""
+    folder there, with its PNG figures only if ``figures`` (a script draws when it asks;
+    ``ssm animate`` replays the folder either way)."""
     from ssm.build import check_buildable, run_scenario
 
-    changes = dict(overrides or {})
+    changes = {"output.figures": figures, **(overrides or {})}
     if seed is not None:
         changes["seed"] = seed
     if isinstance(scenario, Scenario):
@@ -83,8 +84,7 @@ def run(scenario: Scenario | str | Path, *, overrides: Mapping[str, Any] | None 
             warnings.warn(line, UserWarning, stacklevel=4)
 
     result = run_scenario(scenario, out_dir=folder, progress=progress, warn=warn)
-    arrays = MissionArrays(result.times, result.poses, result.target_cells,
-                           result.estimate_cells, result.known, result.belief, result.reward)
+    arrays = mission_arrays(result)
     return RunResult(result.summary, **_frames(arrays, grid_for(scenario),
                                                scenario.targets.kind),
                      events=events_frame(result.events), folder=result.out_dir,

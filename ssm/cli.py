@@ -58,8 +58,23 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(run)
     run.add_argument("--out", type=Path, help="run folder (default: runs/NAME-PLANNER-seedN)")
     run.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
+    run.add_argument("--animate", action="store_true",
+                     help="also write a replay, replay.gif, into the run folder "
+                     "(as 'ssm animate RUN' does)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
+
+    anim = sub.add_parser(
+        "animate",
+        help="a replay of a run as a GIF or MP4",
+        description="Replay the run folder RUN (written by 'ssm run'): the arena with P_u or "
+        "the occupancy maps, targets, footprints, plans and tracks, above the reward or "
+        "uncertainty trace.",
+    )
+    anim.add_argument("run", type=Path, help="run folder")
+    _add_animation_options(anim)
+    anim.add_argument("--quiet", action="store_true", help="no progress bar")
+    anim.set_defaults(func=cmd_animate)
 
     check = sub.add_parser(
         "check",
@@ -148,6 +163,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plot.add_argument("results", type=Path, help="results.sqlite or the folder holding it")
     plot.add_argument("--figure", metavar="NAME", help="draw only this figure")
+    plot.add_argument("--out", type=Path, metavar="FOLDER",
+                      help="write the files into this folder (default: beside RESULTS)")
+    plot.add_argument("--format", default="png", help="png (300 dpi, the default), pdf or "
+                      "svg (vector)")
     plot.set_defaults(func=cmd_plot)
 
     planners = sub.add_parser(
@@ -172,6 +191,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_vehicle_parsers(sub)
     return p
+
+
+def _add_animation_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, help="replay file, .gif or .mp4 (default: "
+                   "RUN/replay.gif)")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    p.add_argument("--speed", type=float, help="seconds of mission per second of replay "
+                   "(default 10, or more so that the replay lasts at most 30 s)")
+    p.add_argument("--dpi", type=int, default=150, help="resolution (default 150: 750 x 840 "
+                   "pixels)")
 
 
 def _add_set(p: argparse.ArgumentParser) -> None:
@@ -226,6 +255,9 @@ def cmd_run(args) -> int:
     progress = not args.quiet and sys.stderr.isatty()
     result = run_scenario(scenario, out_dir=out, progress=progress, warn=_warn)
     s = result.summary
+    if args.animate:
+        s.setdefault("outputs", []).append(
+            _write_replay(out, out / "replay.gif", 10.0, None, 150, progress).name)
     pt = s["planning_time_s"]
     rows = [
         ("scenario", f"{s['scenario']} ({args.scenario})"),
@@ -254,6 +286,43 @@ def cmd_run(args) -> int:
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
     return EXIT_OK if s["status"] == "completed" else EXIT_FAILED
+
+
+def cmd_animate(args) -> int:
+    from ssm.animation import check_options
+
+    out = args.out if args.out is not None else args.run / "replay.gif"
+    check_options(out, args.fps, args.speed or 10.0, args.dpi)
+    output_file(out, "--out")
+    path = _write_replay(args.run, out, args.fps, args.speed, args.dpi,
+                         not args.quiet and sys.stderr.isatty())
+    print(path)
+    return EXIT_OK
+
+
+def _write_replay(run: Path, out: Path, fps: float, speed: float | None, dpi: int,
+                  progress: bool) -> Path:
+    from ssm.animation import animate, default_speed
+    from ssm.replay import load_replay
+
+    replay = load_replay(run)
+    speed = speed if speed is not None else default_speed(replay.duration)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(unit="frame", desc="replay", mininterval=0.5, leave=False)
+
+    def on_frame(i: int, n: int) -> None:
+        if bar is not None:
+            bar.total = n
+            bar.update(1)
+
+    try:
+        return animate(replay, out, fps=fps, speed=speed, dpi=dpi, on_frame=on_frame)
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 def _warn(lines: list[str]) -> None:
@@ -462,7 +531,8 @@ def cmd_plot(args) -> int:
     from ssm.plots import plot_store
 
     path, exp, rows = _open_store(args.results)
-    for png in plot_store(exp, rows, path.parent, args.figure):
+    folder = output_folder(args.out, "--out") if args.out is not None else path.parent
+    for png in plot_store(exp, rows, folder, args.figure, args.format):
         print(png)
     return EXIT_OK
 

@@ -31,7 +31,6 @@ from ssm.occupancy import OccupancyMaps, occupancy_model, planned_cells, predict
 from ssm.planners.base import PlanningState
 from ssm.planners.dynamic import EvasivePlanningState
 from ssm.recording import EvasiveTraceWriter, EventLog
-from ssm.results import OccupancyRecord, Snapshot
 from ssm.scenario import Scenario
 from ssm.sensor import NOT_SEEN, sensor_for
 from ssm.targets import initial_cells
@@ -43,7 +42,6 @@ class EvasiveTargets:
 
     periodic = "horizon"  # the trigger name of a replan after T_p (section 5.6.1)
     trace_writer = EvasiveTraceWriter
-    SNAPSHOTS = 6  # occupancy-map panels in the case-study figure
 
     def __init__(self, scenario: Scenario, grid: Grid, rngs: dict[str, np.random.Generator],
                  *, subjective: bool) -> None:
@@ -75,9 +73,6 @@ class EvasiveTargets:
         self.e_hist = np.zeros((steps + 1, n), dtype=np.int64)
         self.cells_hist = np.zeros((steps + 1, n), dtype=np.int64)
         self.reward_hist = np.zeros(steps + 1)
-        self.snap_steps = sorted({round(i * steps / (self.SNAPSHOTS - 1))
-                                  for i in range(self.SNAPSHOTS)})
-        self.snapshots: list[tuple[int, np.ndarray, list[np.ndarray]]] = []
 
     @property
     def replans_together(self) -> bool:
@@ -156,8 +151,6 @@ class EvasiveTargets:
         if not self.own_triggers:  # pursuers that check their own plans check only those
             self.predicted = predicted_seen(self.maps, cells, k)
         self.evaders.set_pursuer_plan(k, cells)
-        if k in self.snap_steps:
-            self._snapshot(k, plan_round.plan)
         if self.own_triggers:
             for a in plan_round.planned:
                 r = plan_round.agent_plans[a]
@@ -181,19 +174,12 @@ class EvasiveTargets:
             cols.append(planned_cells(self.grid, [path], self.dt, flown + h)[flown:, 0])
         return np.stack(cols, axis=1)
 
-    def stepped(self, k: int, trigger: str | None, plan) -> None:
-        """A snapshot step without a replan keeps its maps with the plan being flown (a
-        replan keeps them with its new plan, :meth:`planned`)."""
-        if k in self.snap_steps and trigger is None:
-            self._snapshot(k, plan)
-
-    def _snapshot(self, k: int, plan) -> None:
-        if k in self.snap_steps and all(k != s for s, _, _ in self.snapshots):
-            paths = [p.points.copy() for p in plan.paths] if plan else []
-            self.snapshots.append((k, self.maps.maps.copy(), paths))
-
     def belief_map(self) -> np.ndarray | None:
         return None  # the flyability report's probability mass is of random targets
+
+    def replay_map(self) -> np.ndarray:
+        """The occupancy maps now (n, cells), for a replay of the run."""
+        return self.maps.maps.copy()
 
     def record(self, k: int, t: float, poses: np.ndarray, trace) -> None:
         e = self.maps.uncertainty()
@@ -233,25 +219,6 @@ class EvasiveTargets:
         return {"belief": self.e_hist[:n].astype(float), "known": self.seen_hist[:n],
                 "reward": self.reward_hist[:n], "target_cells": cells,
                 "estimate_cells": np.where(self.seen_hist[:n], cells, -1)}
-
-    def snapshot(self, t: float, poses: np.ndarray, paths: list[np.ndarray],
-                 tracks: np.ndarray) -> Snapshot:
-        return Snapshot(
-            time=t, p_unknown=self.maps.maps.sum(axis=0).astype(float),
-            positions=poses[:, :2].copy(), true_cells=self.true_cells.copy(),
-            known=self.seen.copy(), x_hat=self.true_cells.copy(), paths=paths, tracks=tracks,
-        )
-
-    def occupancy_record(self, k: int, paths: list[np.ndarray]) -> OccupancyRecord:
-        """The chapter 5 figures' record, with the final step's maps as the last panel."""
-        if all(s != k for s, _, _ in self.snapshots):
-            self.snapshots.append((k, self.maps.maps.copy(), [p.copy() for p in paths]))
-        snaps = sorted(self.snapshots, key=lambda x: x[0])
-        n = k + 1
-        return OccupancyRecord(
-            [s for s, _, _ in snaps], [mp for _, mp, _ in snaps], [p for _, _, p in snaps],
-            self.cells_hist[:n], self.seen_hist[:n], self.e_hist[:n],
-        )
 
 
 def unpredicted(seen: np.ndarray, predicted: np.ndarray, s: int) -> str | None:

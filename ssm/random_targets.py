@@ -20,7 +20,6 @@ from ssm.communication import SubjectiveStates, measure_each
 from ssm.grid import Grid
 from ssm.planners.base import KnownTarget, PlanningState
 from ssm.recording import EventLog, TraceWriter
-from ssm.results import Snapshot
 from ssm.scenario import Scenario
 from ssm.sensor import sensor_for
 from ssm.targets import initial_cells, move_table
@@ -157,12 +156,13 @@ class RandomTargets:
     def planned(self, k: int, plan_round, vehicles) -> None:
         """Nothing of a new plan changes randomly moving targets or their belief."""
 
-    def stepped(self, k: int, trigger: str | None, plan) -> None:
-        """Nothing to keep at the end of a step beyond the histories."""
-
     def belief_map(self) -> np.ndarray | None:
         """P_u (eq. 3.7) as a plan sees it, for the flyability report's probability mass."""
         return self.maps.unknown_map(self.tracks.known)
+
+    def replay_map(self) -> np.ndarray:
+        """P_u (eq. 3.7) now, for a replay of the run."""
+        return self.maps.unknown_map(self.tracks.known).astype(np.float32)
 
     def record(self, k: int, t: float, poses: np.ndarray, trace: TraceWriter | None) -> None:
         tracks = self.tracks
@@ -196,16 +196,4 @@ class RandomTargets:
         return {"belief": self.belief_hist[:n], "known": self.known_hist[:n],
                 "reward": self.reward_hist[:n], "target_cells": self.cells_hist[:n],
                 "estimate_cells": self.estimate_hist[:n]}
-
-    def snapshot(self, t: float, poses: np.ndarray, paths: list[np.ndarray],
-                 tracks: np.ndarray) -> Snapshot:
-        return Snapshot(
-            time=t, p_unknown=self.maps.unknown_map(self.tracks.known),
-            positions=poses[:, :2].copy(), true_cells=self.true_cells.copy(),
-            known=self.tracks.known.copy(), x_hat=self.tracks.x_hat.copy(), paths=paths,
-            tracks=tracks,
-        )
-
-    def occupancy_record(self, k: int, paths: list[np.ndarray]) -> None:
-        return None  # the chapter 5 figures' record is of evasive targets
 

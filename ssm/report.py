@@ -84,6 +84,21 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     return "\n".join(lines)
 
 
+def paired_values(rows: list[ResultRow], metric: str, dim: str, a: Any, b: Any
+                  ) -> tuple[list[float], list[float]]:
+    """The values of ``metric`` at level ``a`` and at level ``b`` of ``dim`` (a planner,
+    or a value of a paired axis) on the cases both completed, in case order: the same case
+    number flies the same seeds, so they pair."""
+    by_case: dict[Any, dict[int, float]] = {a: {}, b: {}}
+    for r in rows:
+        side = dimension_value(r, dim)
+        value = metric_value(r, metric)
+        if side in by_case and r.status == "completed" and value is not None:
+            by_case[side][r.case] = float(value)
+    cases = sorted(set(by_case[a]) & set(by_case[b]))
+    return [by_case[a][c] for c in cases], [by_case[b][c] for c in cases]
+
+
 def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: str, a: Any,
                  b: Any) -> str:
     """Per cell of the other dimensions, level ``a`` of ``dim`` (a planner, or a value of a
@@ -98,20 +113,14 @@ def paired_table(exp: dict[str, Any], rows: list[ResultRow], metric: str, dim: s
     head = [*dims, "pairs", f"{a} − {b}", "95 % CI", f"{a} higher", f"relative to {b}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for key in _ordered_keys(exp, dims):
-        by_case: dict[Any, dict[int, float]] = {a: {}, b: {}}
-        for r in groups.get(key, []):
-            side = dimension_value(r, dim)
-            value = metric_value(r, metric)
-            if side in by_case and r.status == "completed" and value is not None:
-                by_case[side][r.case] = float(value)
-        cases = sorted(set(by_case[a]) & set(by_case[b]))
-        if not cases:
+        va, vb = paired_values(groups.get(key, []), metric, dim, a, b)
+        if not va:
             continue
-        diffs = [by_case[a][c] - by_case[b][c] for c in cases]
+        diffs = [x - y for x, y in zip(va, vb)]
         est = mean_ci(diffs)
         ci = f"[{_fmt(est.low)}, {_fmt(est.high)}]" if est.n > 1 else "–"
         higher = f"{sum(d > 0 for d in diffs)} of {len(diffs)}"
-        rel = _relative([by_case[a][c] for c in cases], [by_case[b][c] for c in cases])
+        rel = _relative(va, vb)
         lines.append("| " + " | ".join([*map(str, key), str(est.n), _fmt(est.mean), ci,
                                          higher, rel]) + " |")
     return "\n".join(lines)

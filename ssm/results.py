@@ -1,6 +1,6 @@
-"""What a mission leaves behind: the per-step histories, the final snapshot and, for evasive
-targets, the occupancy record. The loop (:mod:`ssm.simulation`) makes them; the figures
-(:mod:`ssm.figures`) draw them. Plain records, no behaviour."""
+"""What a mission leaves behind: the summary, the per-step histories and the events. The
+loop (:mod:`ssm.simulation`) makes them; the tidy tables (:mod:`ssm.tidy`) and the replay
+(:mod:`ssm.replay`) read them. Plain records."""
 
 from __future__ import annotations
 
@@ -12,33 +12,6 @@ import numpy as np
 
 
 @dataclass
-class Snapshot:
-    """The state drawn in an arena figure (like Fig. 3.2)."""
-
-    time: float
-    p_unknown: np.ndarray
-    positions: np.ndarray
-    true_cells: np.ndarray
-    known: np.ndarray
-    x_hat: np.ndarray
-    paths: list[np.ndarray]
-    tracks: np.ndarray  # (steps, m, 2) flown positions up to ``time``
-
-
-@dataclass
-class OccupancyRecord:
-    """What the chapter 5 figures draw (like Fig. 5.1-5.6): the occupancy maps, players and
-    plans at a few snapshot steps, and every player's track."""
-
-    snap_steps: list[int]
-    snap_maps: list[np.ndarray]  # (n, n_cells) bool each
-    snap_paths: list[list[np.ndarray]]  # the pursuers' current plans then
-    target_cells: np.ndarray  # (steps + 1, n) true evader cells
-    seen: np.ndarray  # (steps + 1, n)
-    uncertainty: np.ndarray  # (steps + 1, n) E_lambda
-
-
-@dataclass
 class MissionResult:
     summary: dict[str, Any]
     out_dir: Path | None
@@ -46,10 +19,27 @@ class MissionResult:
     belief: np.ndarray = field(repr=False)  # (steps + 1, n) belief probability, 0 if unknown
     known: np.ndarray = field(repr=False)  # (steps + 1, n)
     reward: np.ndarray = field(repr=False)  # (steps + 1,)
-    snapshot: Snapshot | None = field(default=None, repr=False)
-    occupancy: OccupancyRecord | None = field(default=None, repr=False)  # evasive targets
     poses: np.ndarray | None = field(default=None, repr=False)  # (steps + 1, m, 3) x, y, course
     target_cells: np.ndarray | None = field(default=None, repr=False)  # (steps + 1, n) true
     # (steps + 1, n) the cell each target is believed (random) or seen (evasive) in; -1: none
     estimate_cells: np.ndarray | None = field(default=None, repr=False)
     events: list[dict[str, Any]] = field(default_factory=list, repr=False)  # events.jsonl
+
+
+@dataclass(frozen=True)
+class MissionArrays:
+    """A mission's per-step arrays (steps 0..K): what the tidy tables are built from."""
+
+    times: np.ndarray  # (K + 1,)
+    poses: np.ndarray  # (K + 1, m, 3) x, y (m), course (rad)
+    target_cells: np.ndarray  # (K + 1, n) true cell
+    estimate_cells: np.ndarray  # (K + 1, n) believed (random) or seen (evasive) cell; -1 none
+    known: np.ndarray  # (K + 1, n) known (random) or seen (evasive)
+    belief: np.ndarray  # (K + 1, n) belief probability (random) or uncertainty E (evasive)
+    reward: np.ndarray  # (K + 1,)
+
+
+def mission_arrays(result: MissionResult) -> MissionArrays:
+    """The per-step arrays of a mission just flown."""
+    return MissionArrays(result.times, result.poses, result.target_cells,
+                         result.estimate_cells, result.known, result.belief, result.reward)

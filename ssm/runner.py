@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ssm.recording import write_json
+from ssm.replay import REPLAY_FILE, write_map_log
 from ssm.results import MissionResult
 from ssm.scenario import Scenario
 from ssm.simulation import MissionLoop, fly_to_end
@@ -49,10 +50,17 @@ def run_mission(
                                 t=np.array([t for t, _ in loop.belief_log]),
                                 p_unknown=np.stack([p for _, p in loop.belief_log]))
             outputs.append("beliefs.npz")
+        maps = None
+        if loop.map_log:
+            write_map_log(out / REPLAY_FILE, scenario.targets.kind, loop.map_log)
+            outputs.append(REPLAY_FILE)
+            maps = (np.array([t for t, _ in loop.map_log]),
+                    np.stack([m for _, m in loop.map_log]))
         if scenario.output.figures:
             from ssm.figures import write_mission_figures  # matplotlib only when drawing
 
-            outputs += write_mission_figures(result, loop.grid, out)
+            outputs += write_mission_figures(result, loop.grid, out, scenario.targets.kind,
+                                             maps)
         result.summary["outputs"] = sorted(outputs)
         write_json(out / "summary.json", result.summary)
     return result

@@ -24,6 +24,7 @@ from ssm.planners import planning_turn_radius
 from ssm.planners.base import Plan, PlanningState
 from ssm.random_targets import RandomTargets
 from ssm.recording import EventLog, timing_stats
+from ssm.replay import map_stride
 from ssm.results import MissionResult
 from ssm.run_folder import write_run_scenario
 from ssm.scenario import Scenario
@@ -131,6 +132,9 @@ class MissionLoop:
         self.status, self.error = "completed", None
         # P_u (eq. 3.7) as each plan saw it, for the flyability report's probability mass
         self.belief_log: list[tuple[float, np.ndarray]] = []
+        # the maps every MAP_PERIOD_S, for a replay of the run (ssm animate)
+        self.map_log: list[tuple[float, np.ndarray]] = []
+        self._map_stride = map_stride(self.dt)
 
     @property
     def time(self) -> float:
@@ -157,9 +161,7 @@ class MissionLoop:
         self.targets.predict(k)
         self._emit_all(self.targets.sense(k, self.poses[:, :2]))
         self._record()
-        trigger = self.planning.due(k, self.targets)
-        self.targets.stepped(k, trigger, self.plan)
-        return trigger
+        return self.planning.due(k, self.targets)
 
     def _fly(self, t: float) -> bool:
         """Advance every vehicle by dT; a vehicle fault ends the mission at the last
@@ -220,6 +222,8 @@ class MissionLoop:
         k = self.step_index
         self.pose_hist[k] = self.poses
         self.targets.record(k, self.time, self.poses, self.trace)
+        if self.out is not None and (k % self._map_stride == 0 or k == self.n_steps):
+            self.map_log.append((self.time, self.targets.replay_map()))
 
     def close(self) -> None:
         if self.trace is not None:
@@ -237,6 +241,7 @@ class MissionLoop:
             "source": s.source,
             "planner": s.planner.name,
             "vehicle": vehicle_label(self.vehicles),  # what flew (the scenario's if built by it)
+            "turn_radius_m": max(turn_radius_of(v) for v in self.vehicles),
             "path_model": s.planner.path_model,
             "path_radius_m": self.path_radius,
             "seed": _seed_repr(self.seed),
@@ -261,13 +266,11 @@ class MissionLoop:
 
     def result(self, wall_time: float) -> MissionResult:
         k, last = self.step_index, self.step_index + 1
-        paths = [p.points for p in self.plan.paths] if self.plan else []
-        snapshot = self.targets.snapshot(self.time, self.poses, paths, self.track_hist[:last])
         h = self.targets.histories(k)
         return MissionResult(
             self.summary(wall_time), self.out, np.arange(last) * self.dt, h["belief"],
-            h["known"], h["reward"], snapshot, self.targets.occupancy_record(k, paths),
-            poses=self.pose_hist[:last], target_cells=h["target_cells"],
+            h["known"], h["reward"], poses=self.pose_hist[:last],
+            target_cells=h["target_cells"],
             estimate_cells=h["estimate_cells"], events=self.log.records)
 
 

@@ -8,6 +8,7 @@ so both give identical result rows. Only the main process writes the store.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import itertools
 import multiprocessing
 import os
@@ -95,16 +96,19 @@ _END = object()
 
 
 class LocalProcesses:
-    """A pool of local worker processes (spawned, so each worker starts clean)."""
+    """A pool of local worker processes (spawned, so each worker starts clean). ``warm``:
+    the target kinds whose planning kernels each worker loads as it starts, so that its
+    first case costs what the others do (:func:`_start_worker`)."""
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, warm: Iterable[str] = ()) -> None:
         self.workers = workers or os.cpu_count() or 1
+        self.warm = tuple(warm)
         self._pool = self._new_pool()
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=_exit_with_parent, initargs=(os.getpid(),),
+            initializer=_start_worker, initargs=(os.getpid(), self.warm),
         )
 
     def run(self, fn: Callable, items: Iterable,
@@ -221,6 +225,43 @@ class DaskCluster:
         self._client.close()
 
 
+def _start_worker(parent: int, kinds: tuple[str, ...]) -> None:
+    """A local worker's initializer: :func:`_exit_with_parent`, then the modules a case
+    imports and the planning kernels of ``kinds`` (loaded from numba's cache; compiled by one
+    worker at a time where they are not there), so that none of it is in the worker's first
+    case (docs/performance.md "First run"). A failure here is left to the cases to report."""
+    _exit_with_parent(parent)
+    with contextlib.suppress(Exception):
+        import ssm.build
+        import ssm.runner  # noqa: F401
+        from ssm.planners.warm_up import warm_up_kernels
+
+        for kind in kinds:
+            warm_up_kernels(kind)
+
+
+def compiled_kinds(tasks: Iterable[CaseTask]) -> list[str]:
+    """The target kinds of the tasks whose planners run compiled kernels (one scenario
+    parsed per cell and planner)."""
+    from ssm.planners import COMPILED
+    from ssm.scenario import scenario_from_dict
+
+    kinds: set[str] = set()
+    seen: set[tuple[str, str]] = set()
+    for task in tasks:
+        cell = (repr(sorted(task.cell.items())), task.planner)
+        if cell in seen:
+            continue
+        seen.add(cell)
+        try:
+            scenario = scenario_from_dict(task.scenario)
+        except Exception:  # the case itself reports it
+            continue
+        if scenario.planner.name in COMPILED:
+            kinds.add(scenario.targets.kind)
+    return sorted(kinds)
+
+
 def _exit_with_parent(parent: int) -> None:
     """In a worker: exit when the sweep's process is gone (e.g. killed with SIGKILL), which
     would otherwise leave the worker waiting for work forever."""
@@ -299,10 +340,11 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
         t0 = time.perf_counter()
         bookkeeping = 0.0
         if todo:
-            executor = cluster or LocalProcesses(workers)
+            tasks = tasks_for(exp, todo)
+            executor = cluster or LocalProcesses(workers, warm=compiled_kinds(tasks))
             bar = _bar(len(all_cases), already, exp.name, progress)
             try:
-                for row in executor.run(run_case, tasks_for(exp, todo), lost=_lost_case):
+                for row in executor.run(run_case, tasks, lost=_lost_case):
                     b0 = time.perf_counter()
                     store.add(row)
                     ran += 1

@@ -9,7 +9,6 @@ serve a mission just flown (:class:`ssm.results.MissionResult`) and a run folder
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,19 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ssm.grid import Grid
-
-
-@dataclass(frozen=True)
-class MissionArrays:
-    """A mission's per-step arrays (steps 0..K): what the tidy tables are built from."""
-
-    times: np.ndarray  # (K + 1,)
-    poses: np.ndarray  # (K + 1, m, 3) x, y (m), course (rad)
-    target_cells: np.ndarray  # (K + 1, n) true cell
-    estimate_cells: np.ndarray  # (K + 1, n) believed (random) or seen (evasive) cell; -1 none
-    known: np.ndarray  # (K + 1, n) known (random) or seen (evasive)
-    belief: np.ndarray  # (K + 1, n) belief probability (random) or uncertainty E (evasive)
-    reward: np.ndarray  # (K + 1,)
+from ssm.results import MissionArrays
 
 
 def agents_frame(a: MissionArrays) -> pd.DataFrame:

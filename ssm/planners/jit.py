@@ -7,6 +7,12 @@ code it caches includes the functions it calls from other files. ``evasive_kerne
 evasive planner would load the old mutations and run them silently (numba issue #1833).
 So the cache lives in a directory named by a hash of every kernel module's source, and a
 change to any of them compiles all of them afresh (docs/decisions.md D57).
+
+Processes that start cold at once (a sweep's workers, a run beside a test session) take
+turns through :func:`compile_turn`: the first compiles into the cache, the others wait and
+load what it wrote, instead of all compiling the same kernels (and two processes saving
+different signatures of one function at once can leave numba's index naming the other's
+code).
 """
 
 from __future__ import annotations
@@ -14,10 +20,13 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
+import numba
 from numba import config, njit
 
 HERE = Path(__file__).resolve().parent
@@ -32,6 +41,11 @@ def sources_digest(sources: Sequence[Path]) -> str:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+def writable(folder: Path) -> bool:
+    """Whether a file can be made in ``folder`` (made if missing)."""
+    return _writable(folder)
 
 
 def _writable(folder: Path) -> bool:
@@ -80,6 +94,56 @@ def cached_njit(sources: Sequence[Path]) -> Callable[[Callable], Callable]:
             config.CACHE_DIR = saved
 
     return decorate
+
+
+def sources_stamp(sources: Sequence[Path]) -> str:
+    """What numba checks a cached function against: its file's modification time and size,
+    and the versions of numba and Python it was compiled for."""
+    files = [f"{p.name} {p.stat().st_mtime_ns} {p.stat().st_size}" for p in sources]
+    return "\n".join([*files, f"numba {numba.__version__} python {sys.version_info[:2]}"])
+
+
+@contextmanager
+def compile_turn(tag: str, sources: Sequence[Path] = KERNEL_SOURCES) -> Iterator[None]:
+    """Around code that compiles kernels of ``sources`` or loads them from the cache
+    (``tag``: which ones, e.g. a target kind). Once that code has run to the end with this
+    version of the sources, a marker in the cache says so and later processes go straight
+    through (the loads need no turn); until then they take turns on an exclusive lock in
+    the cache. Where the cache cannot be written (or there is no ``flock``) no lock."""
+    folder = cache_dir(sources)
+    mark = folder / f".ready-{tag}"
+    stamp = sources_stamp(sources)
+    try:
+        ready = mark.read_text() == stamp
+    except OSError:
+        ready = False
+    if ready:
+        yield
+        return
+    with _lock(folder / ".lock"):
+        yield
+    with suppress(OSError):  # unwritable: the next process takes its turn again
+        mark.write_text(stamp)
+
+
+@contextmanager
+def _lock(path: Path) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        fcntl = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError:  # a cache that cannot be written: nothing to share
+        fd = None
+    try:
+        if fd is not None and fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)  # released on close, or by the kernel at exit
+        yield
+    finally:
+        if fd is not None:
+            os.close(fd)
 
 
 kernel = cached_njit(KERNEL_SOURCES)

@@ -239,6 +239,13 @@ def test_ssm_run_writes_the_case_study_figures(tmp_path):
     res = run_mission(s, out_dir=tmp_path)
     assert {"occupancy.png", "uncertainty.png"} <= set(res.summary["outputs"])
     assert (tmp_path / "occupancy.png").stat().st_size > 10_000
-    occ = res.occupancy
-    assert occ.snap_steps[0] == 0 and occ.snap_steps[-1] == 50
-    assert len(occ.snap_maps) == len(occ.snap_steps) == len(occ.snap_paths)
+    # the replay's maps: every MAP_PERIOD_S from t = 0 to the end, each evader's map holding
+    # as many cells as its uncertainty E (definition 3.2) says
+    from ssm.replay import load_replay
+
+    replay = load_replay(tmp_path)
+    assert replay.map_times[0] == 0.0 and replay.map_times[-1] == pytest.approx(10.0)
+    assert replay.maps.shape == (len(replay.map_times), s.targets.count,
+                                 replay.grid.n_cells)
+    steps = [replay.step_at(t) for t in replay.map_times]
+    assert (replay.maps.sum(axis=2) == res.belief[steps]).all()

@@ -92,8 +92,7 @@ def test_the_vehicle_flies_at_speed_and_the_footprint_finds_targets(tmp_path):
     res = run_mission(scenario(**{"time.duration": 200.0}), out_dir=None)
     assert res.summary["targets_detected"] >= 3
     assert res.summary["average_reward"] > 0.5
-    rows = res.snapshot.tracks
-    step = np.hypot(*np.diff(rows[:, 0], axis=0).T)
+    step = np.hypot(*np.diff(res.poses[:, 0, :2], axis=0).T)
     assert step.max() <= 20.0 * 0.2 + 1e-9
 
 

@@ -218,8 +218,8 @@ def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     assert (named / "tiny.md").read_text() in capsys.readouterr().out
 
 
-def test_plot_leaves_out_the_panels_of_cells_the_constraints_exclude(tmp_path):
-    from ssm.plots import draw_figure
+def test_plot_leaves_out_the_panels_of_cells_the_constraints_exclude(tmp_path, monkeypatch):
+    from ssm import plots
     from ssm.store import ResultRow
 
     # the thesis's n >= m: of the four (m, n) panels, (3, 2) was never run
@@ -236,18 +236,21 @@ def test_plot_leaves_out_the_panels_of_cells_the_constraints_exclude(tmp_path):
     spec = {"name": "f", "metric": "average_uncertainty", "x": "targets.speed",
             "series": "planner", "panels": ["agents.count", "targets.count"], "kind": "line",
             "title": ""}
+    kept = []
+    monkeypatch.setattr(plots.plt, "close", kept.append)
 
-    def size(path):  # a PNG's width and height, from its IHDR chunk
-        head = path.read_bytes()[16:24]
-        return int.from_bytes(head[:4], "big"), int.from_bytes(head[4:], "big")
+    def places():  # (row, column) of each panel: a table of m by n
+        (fig,) = kept[-1:]
+        return sorted((ax.get_subplotspec().rowspan.start, ax.get_subplotspec().colspan.start)
+                      for ax in fig.axes if ax.get_title())
 
-    three = size(draw_figure(exp, rows, spec, tmp_path / "three.png"))
-    assert three == (round(3 * 4.6 * 110), round(3.6 * 110))  # one row of three panels
+    plots.draw_figure(exp, rows, spec, tmp_path / "three.png")
+    assert places() == [(0, 0), (0, 1), (1, 1)]  # m = 3, n = 2 left blank, not drawn empty
     rows += [ResultRow(f"32{v}", {"agents.count": 3, "targets.count": 2, "targets.speed": v},
                        "cooperative", 0, "completed", None, {"average_uncertainty": 1.0}, {})
              for v in (1.0, 2.0)]
-    four = size(draw_figure(exp, rows, spec, tmp_path / "four.png"))
-    assert four == (round(3 * 4.6 * 110), round(2 * 3.6 * 110))  # a fourth panel: two rows
+    plots.draw_figure(exp, rows, spec, tmp_path / "four.png")
+    assert places() == [(0, 0), (0, 1), (1, 0), (1, 1)]
 
 
 def test_report_pairs_the_first_planner_with_each_other_on_the_same_cases():
@@ -459,8 +462,10 @@ def test_a_bar_figure_draws_no_bar_for_a_cell_without_cases(tmp_path, monkeypatc
             "kind": "bar", "metric": "average_reward", "title": ""}
     plots.draw_figure(exp, rows, spec, tmp_path / "f.png")
     (fig,) = kept
-    bars = [len(ax.patches) for ax in fig.axes if ax.get_visible()]
-    assert bars == [4, 2]  # m = 5 flew no case with n = 2: no bar there, not a zero
+    levels = [ax for ax in fig.axes if ax.patches]  # (the paired-difference panels have none)
+    assert [len(ax.patches) for ax in levels] == [4, 2]  # m = 5 flew no n = 2: no bar, not 0
+    # ... and no empty slot for it either
+    assert [len(ax.get_xticks()) for ax in levels] == [2, 1]
     heights = {round(p.get_height(), 6) for ax in fig.axes for p in ax.patches}
     assert heights == {2.0}  # the mean of 1, 2, 3
     plt.close(fig)
