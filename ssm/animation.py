@@ -127,7 +127,7 @@ def _figure(replay: Replay, dpi: int):
         ax = fig.add_subplot(gs[0])
         view = ArenaView(ax, replay)
         view.colourbar(fig)
-        fig.suptitle(textwrap.fill(run_title(replay.summary), 80), fontsize=7)
+        fig.suptitle(textwrap.fill(run_title(replay.summary, replay.kind), 80), fontsize=7)
         fig.legend(handles=view.legend_handles(), loc="lower center", ncol=3, fontsize=6,
                    handletextpad=0.4, columnspacing=1.0)
         trace_ax = fig.add_subplot(gs[1])
@@ -139,7 +139,7 @@ def _figure(replay: Replay, dpi: int):
         trace_ax.set_ylabel(label(name).split(" (")[0])
         trace_ax.set_xlabel(label("t") + "   (black: so far; grey: the rest of the mission)")
         trace_ax.grid(alpha=0.3)
-        fig.subplots_adjust(left=0.13, right=0.88, top=0.89, bottom=0.2)
+        fig.subplots_adjust(left=0.13, right=0.8, top=0.89, bottom=0.2)
         clock = ax.text(0.5, 1.01, "", transform=ax.transAxes, ha="center", va="bottom")
     return fig, view, (done, cursor), clock
 

@@ -75,7 +75,7 @@ QUANTITIES: dict[str, Quantity] = {
     "vehicle": Quantity("vehicle"),
     "aircraft": Quantity("aircraft"),
     "path": Quantity("path model"),
-    "r_min/W": Quantity(r"turning radius over arena width $r_c / W$"),
+    "r_min/W": Quantity(r"arena scale: the fixed wings' $r_c / W$"),
     # time series of a mission
     "t": Quantity("time", "s"),
     "reward": Quantity(r"reward $R = \sum_{\lambda \in A} \tilde B_\lambda$ (sec. 4.2)"),
@@ -118,9 +118,16 @@ DISPLAY_NAMES = {
 def display_name(value: Any) -> str:
     """A value as a reader reads it: "FSOA" for ``fsoa``, "Aerosonde (JSBSim)" for
     ``jsbsim:aerosonde``; anything else as it is."""
+    import re
+
     text = str(value)
     if text in DISPLAY_NAMES:
         return DISPLAY_NAMES[text]
+    radius = re.fullmatch(r"dubins (\S+) m", text)
+    if radius:
+        return f"Dubins ($r_c$ = {radius.group(1)} m)"
+    if text == "dubins":
+        return "Dubins"
     if text.startswith("jsbsim:"):
         return f"{text[7:]} (JSBSim)"
     return text
@@ -169,7 +176,7 @@ def tex_symbols(text: str) -> str:
 # Agents: strong, dark hues; targets: light or warm hues none of the agents has.
 AGENT_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#111111",
                  "#e7298a", "#1b9e77")
-TARGET_COLOURS = ("#f781bf", "#e6ab02", "#17becf", "#7f7f7f", "#ff7f0e", "#a6761d",
+TARGET_COLOURS = ("#f781bf", "#e6ab02", "#17becf", "#66c2a5", "#ff7f0e", "#a6761d",
                   "#b3de69", "#fdbf6f", "#80b1d3", "#fccde5")
 SERIES_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 SERIES_LINES = ("-", "--", "-.", ":")

@@ -48,8 +48,8 @@ def run_title(summary: dict[str, Any], kind: str = "random") -> str:
     """What a figure of a run shows, as a sentence: scenario, planner, the UAVs and what
     they are (with the turning radius), the targets, the seed."""
     vehicle = summary.get("vehicle", "")
-    if isinstance(vehicle, list):
-        vehicle = ", ".join(dict.fromkeys(vehicle))
+    names = vehicle if isinstance(vehicle, list) else [vehicle]
+    vehicle = ", ".join(display_name(v) for v in dict.fromkeys(names))
     r = summary.get("turn_radius_m")
     if r:
         vehicle = f"{vehicle}, $r_c$ = {r:.3g} m"
@@ -61,14 +61,16 @@ def run_title(summary: dict[str, Any], kind: str = "random") -> str:
     name = re.sub(r"([a-z])(\d)", r"\1 \2", str(summary.get("scenario", "")).replace("-", " "))
     who = "evaders" if kind == "evasive" else "targets"
     return (f"{name[:1].upper()}{name[1:]}: {display_name(summary.get('planner'))} planner, "
-            f"{m} UAV{'s' if m != 1 else ''} ({display_name(vehicle)}), {n} {who}, "
+            f"{m} UAV{'s' if m != 1 else ''} ({vehicle}), {n} {who}, "
             f"seed {summary.get('seed')}")
 
 
-def plan_ahead(plan: np.ndarray, x: float, y: float, waypoints: int) -> np.ndarray:
+def plan_ahead(plan: np.ndarray, x: float, y: float, waypoints: int,
+               tolerance: float = 0.0) -> np.ndarray:
     """The part of ``plan`` still ahead of a UAV at (x, y): from it, through the next
-    ``waypoints`` vertices after the leg nearest to it (a whole plan of three UAVs is a
-    tangle)."""
+    ``waypoints`` vertices after the leg it is on -- the first leg within ``tolerance`` of
+    the nearest, since a plan may pass the same place twice and is flown in order (a whole
+    plan of three UAVs is a tangle)."""
     if len(plan) < 2:
         return plan
     a, b = plan[:-1], plan[1:]
@@ -76,7 +78,7 @@ def plan_ahead(plan: np.ndarray, x: float, y: float, waypoints: int) -> np.ndarr
     length2 = np.maximum((d * d).sum(axis=1), 1e-12)
     u = np.clip(((np.array([x, y]) - a) * d).sum(axis=1) / length2, 0.0, 1.0)
     gap = np.hypot(*(a + u[:, None] * d - [x, y]).T)
-    leg = int(np.argmin(gap))
+    leg = int(np.flatnonzero(gap <= gap.min() + tolerance)[0])
     return np.vstack([[x, y], plan[leg + 1:leg + 1 + waypoints]])
 
 
@@ -146,7 +148,7 @@ class ArenaView:
         for a, (x, y, course) in enumerate(frame.poses):
             self.tracks[a].set_data(frame.tracks[a][:, 0], frame.tracks[a][:, 1])
             plan = frame.plans[a] if a < len(frame.plans) else np.zeros((0, 2))
-            plan = plan_ahead(plan, x, y, PLAN_AHEAD)
+            plan = plan_ahead(plan, x, y, PLAN_AHEAD, tolerance=h)
             self.plans[a].set_data(plan[:, 0], plan[:, 1])
             i, j = g.ij(g.cell_at(x, y))  # the footprint is centred on the cell below
             self.footprints[a].set_xy(((i - k) * h, (j - k) * h))
@@ -163,6 +165,9 @@ class ArenaView:
             show = frame.kind != "evasive" and known and np.isfinite(ex)
             self.estimates[lam].set_data([ex] if show else [], [ey] if show else [])
             self.target_names[lam].xy = (x, y)
+            # the number on the arena's side of the target, never outside the axes
+            self.target_names[lam].xyann = (4 if x < g.length / 2 else -9,
+                                            3 if y < g.width / 2 else -9)
             if self.target_tracks:
                 tr = frame.target_tracks[lam]
                 self.target_tracks[lam].set_data(tr[:, 0], tr[:, 1])
@@ -252,7 +257,7 @@ def arena_figure(replay: Replay, path: Path, t: float | None = None) -> Path:
         fig.suptitle(textwrap.fill(run_title(replay.summary, replay.kind), 62))
         fig.legend(handles=view.legend_handles(), loc="lower center", ncol=2, fontsize=6,
                    handletextpad=0.4, columnspacing=1.0)
-        fig.subplots_adjust(left=0.14, right=0.9, top=0.87, bottom=0.27)
+        fig.subplots_adjust(left=0.14, right=0.8, top=0.87, bottom=0.27)
         fig.savefig(path, dpi=RUN_DPI)
         plt.close(fig)
     return path

@@ -62,10 +62,10 @@ def paired_differences(rows: list[ResultRow], metric: str, dim: str, a: Any, b: 
 
 
 def _different(a: str, b: str) -> bool:
-    """Whether two titles say different things (not one a rewording of the other): fewer
-    than half the words of the shorter are in the longer."""
+    """Whether two titles say different things (not one a rewording of the other): under
+    40 % of the words of the shorter are in the longer."""
     wa, wb = (set(t.lower().replace(",", " ").split()) for t in (a, b))
-    return len(wa & wb) < 0.5 * min(len(wa), len(wb))
+    return len(wa & wb) < 0.4 * min(len(wa), len(wb))
 
 
 def _series_label(s_dim: str, value: Any) -> str:
@@ -252,8 +252,8 @@ def _draw_levels(ax, spec, groups, pv, series, s_dim, xs, x_dim) -> list[int]:
             step = float(np.min(np.diff(pos))) if len(pos) > 1 else 1.0
             ax.axvspan(min(bad) - step / 2, max(bad) + step / 2, color=colour, alpha=0.08,
                        lw=0)
-            ax.text((min(bad) + max(bad)) / 2, 0.97 - 0.09 * si, f"{name}: infeasible",
-                    transform=ax.get_xaxis_transform(), ha="center", va="top",
+            ax.text((min(bad) + max(bad)) / 2, 0.03 + 0.09 * si, f"{name}:\ninfeasible",
+                    transform=ax.get_xaxis_transform(), ha="center", va="bottom",
                     fontsize=5.5, color=colour)
     ax.set_xlabel(label(x_dim))
     ax.margins(x=0.06)

@@ -236,3 +236,16 @@ def test_a_script_draws_figures_only_when_it_asks(tmp_path):
                     figures=True)
     assert {"arena.png", "belief.png"} <= set(drawn.summary["outputs"])
     assert drawn.summary["average_reward"] == quiet.summary["average_reward"]
+
+
+def test_the_plan_is_drawn_ahead_of_the_uav_in_the_order_it_is_flown():
+    from ssm.figures import plan_ahead
+
+    # an out-and-back plan: the UAV at (5, 0.1) is on the first leg, which the return leg
+    # passes too; what is ahead is the rest of the first leg, then the turn and the way back
+    plan = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 5.0], [0.0, 0.2], [-5.0, 0.0]])
+    ahead = plan_ahead(plan, 5.0, 0.1, 3, tolerance=1.0)
+    assert np.allclose(ahead, [[5.0, 0.1], [10.0, 0.0], [10.0, 5.0], [0.0, 0.2]])
+    # past the turn, on the way back, only the return is ahead
+    back = plan_ahead(plan, 4.0, 2.4, 3, tolerance=1.0)
+    assert np.allclose(back, [[4.0, 2.4], [0.0, 0.2], [-5.0, 0.0]])
