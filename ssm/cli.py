@@ -23,6 +23,7 @@ from ssm.validation import (
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 REPORT_FORMATS = ("markdown", "csv", "json", "parquet")
+REPLAY_FPS, REPLAY_DPI = 10.0, 150  # ssm animate's and ssm run --animate's defaults
 RUN_TABLES = ("agents", "targets", "series", "events")
 
 
@@ -196,11 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_animation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, help="replay file, .gif or .mp4 (default: "
                    "RUN/replay.gif)")
-    p.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    p.add_argument("--fps", type=float, default=REPLAY_FPS,
+                   help=f"frames per second (default {REPLAY_FPS:g})")
     p.add_argument("--speed", type=float, help="seconds of mission per second of replay "
                    "(default 10, or more so that the replay lasts at most 30 s)")
-    p.add_argument("--dpi", type=int, default=150, help="resolution (default 150: 750 x 840 "
-                   "pixels)")
+    p.add_argument("--dpi", type=int, default=REPLAY_DPI,
+                   help=f"resolution (default {REPLAY_DPI}: 750 x 840 pixels)")
 
 
 def _add_set(p: argparse.ArgumentParser) -> None:
@@ -247,6 +249,7 @@ def run_folder_name(scenario) -> str:
 
 def cmd_run(args) -> int:
     from ssm.build import check_buildable, run_scenario
+    from ssm.recording import write_json
     from ssm.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
@@ -257,7 +260,8 @@ def cmd_run(args) -> int:
     s = result.summary
     if args.animate:
         s.setdefault("outputs", []).append(
-            _write_replay(out, out / "replay.gif", 10.0, None, 150, progress).name)
+            _write_replay(out, out / "replay.gif", REPLAY_FPS, None, REPLAY_DPI, progress).name)
+        write_json(out / "summary.json", s)  # the folder's summary lists it too
     pt = s["planning_time_s"]
     rows = [
         ("scenario", f"{s['scenario']} ({args.scenario})"),
@@ -292,7 +296,7 @@ def cmd_animate(args) -> int:
     from ssm.animation import check_options
 
     out = args.out if args.out is not None else args.run / "replay.gif"
-    check_options(out, args.fps, args.speed or 10.0, args.dpi)
+    check_options(out, args.fps, 10.0 if args.speed is None else args.speed, args.dpi)
     output_file(out, "--out")
     path = _write_replay(args.run, out, args.fps, args.speed, args.dpi,
                          not args.quiet and sys.stderr.isatty())

@@ -28,17 +28,20 @@ def map_stride(dt: float) -> int:
     return max(1, round(MAP_PERIOD_S / dt))
 
 
-def write_map_log(path: Path, kind: str, log: list[tuple[float, np.ndarray]]) -> None:
-    """``replay.npz``: ``t`` (s) and ``p_unknown`` (frames, cells; float32) for random
+def map_arrays(log: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The loop's map log as arrays: times (s) and maps (frames, ...)."""
+    return np.array([t for t, _ in log], dtype=float), np.stack([m for _, m in log])
+
+
+def write_map_log(path: Path, kind: str, t: np.ndarray, maps: np.ndarray) -> None:
+    """``replay.npz``: ``t`` (s) and ``p_unknown`` (frames, cells; float16) for random
     targets, or ``occupancy`` (frames, n, cells; bool, bit-packed along the cells) and
     ``cells`` for evasive ones."""
-    t = np.array([t for t, _ in log], dtype=float)
-    maps = np.stack([m for _, m in log])
     if kind == "evasive":
         np.savez_compressed(path, kind=kind, t=t, occupancy=np.packbits(maps, axis=-1),
                             cells=maps.shape[-1])
     else:
-        np.savez_compressed(path, kind=kind, t=t, p_unknown=maps.astype(np.float16))  # for display: 3 digits
+        np.savez_compressed(path, kind=kind, t=t, p_unknown=maps.astype(np.float16))
 
 
 def read_map_log(path: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ssm.recording import write_json
-from ssm.replay import REPLAY_FILE, write_map_log
+from ssm.replay import REPLAY_FILE, map_arrays, write_map_log
 from ssm.results import MissionResult
 from ssm.scenario import Scenario
 from ssm.simulation import MissionLoop, fly_to_end
@@ -50,12 +50,10 @@ def run_mission(
                                 t=np.array([t for t, _ in loop.belief_log]),
                                 p_unknown=np.stack([p for _, p in loop.belief_log]))
             outputs.append("beliefs.npz")
-        maps = None
-        if loop.map_log:
-            write_map_log(out / REPLAY_FILE, scenario.targets.kind, loop.map_log)
+        maps = map_arrays(loop.map_log) if loop.map_log else None
+        if maps is not None:
+            write_map_log(out / REPLAY_FILE, scenario.targets.kind, *maps)
             outputs.append(REPLAY_FILE)
-            maps = (np.array([t for t, _ in loop.map_log]),
-                    np.stack([m for _, m in loop.map_log]))
         if scenario.output.figures:
             from ssm.figures import write_mission_figures  # matplotlib only when drawing
 

@@ -165,7 +165,7 @@ def test_ssm_run_animate_and_a_chapter5_replay(tmp_path, capsys):
     assert main(["run", str(CH5), "--duration", "10", "--set", "planner.iterations=300",
                  "--out", str(out), "--animate", "--quiet", "--no-figures"]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert "replay.gif" in capsys.readouterr().out
+    assert "replay.gif" in capsys.readouterr().out and "replay.gif" in summary["outputs"]
     assert (out / "replay.gif").stat().st_size > 10_000
     replay = load_replay(out)
     # each evader's occupancy map holds as many cells as its uncertainty E says (def. 3.2)
