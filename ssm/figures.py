@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING, Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colormaps
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
@@ -248,7 +248,8 @@ def arena_figure(replay: Replay, path: Path, t: float | None = None) -> Path:
     """The arena at time ``t`` (default: the end), with its legend and colour bar, at a
     journal's column width."""
     with paper():
-        fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 4.25))
+        fig = Figure(figsize=(COLUMN_WIDTH, 4.25))
+        ax = fig.subplots()
         view = ArenaView(ax, replay)
         frame = replay.frame(replay.duration if t is None else t, TRACK_WINDOW_S)
         view.update(frame)
@@ -259,7 +260,6 @@ def arena_figure(replay: Replay, path: Path, t: float | None = None) -> Path:
                    handletextpad=0.4, columnspacing=1.0)
         fig.subplots_adjust(left=0.14, right=0.8, top=0.87, bottom=0.27)
         fig.savefig(path, dpi=RUN_DPI)
-        plt.close(fig)
     return path
 
 
@@ -270,8 +270,8 @@ def occupancy_figure(replay: Replay, path: Path, panels: int = 6) -> Path:
     ncol = min(3, panels)
     nrow = -(-panels // ncol)
     with paper():
-        fig, axes = plt.subplots(nrow, ncol, figsize=(PAGE_WIDTH, 2.05 * nrow + 1.0),
-                                 squeeze=False, sharex=True, sharey=True)
+        fig = Figure(figsize=(PAGE_WIDTH, 2.05 * nrow + 1.0))
+        axes = fig.subplots(nrow, ncol, squeeze=False, sharex=True, sharey=True)
         view = None
         for ax, t in zip(axes.flat, times):
             view = ArenaView(ax, replay, TRACK_WINDOW_S / 1.5)
@@ -294,7 +294,6 @@ def occupancy_figure(replay: Replay, path: Path, panels: int = 6) -> Path:
                             hspace=0.28, left=0.08, right=0.86)
         view.colourbar(fig, fig.add_axes((0.88, bottom + 0.08, 0.015, 0.7 - bottom)))
         fig.savefig(path, dpi=RUN_DPI)
-        plt.close(fig)
     return path
 
 
@@ -309,7 +308,7 @@ def series_figure(replay: Replay, path: Path) -> Path:
 
 def _series_figure(replay: Replay, path: Path) -> Path:
     evasive = replay.kind == "evasive"
-    fig = plt.figure(figsize=(PAGE_WIDTH, 3.8))
+    fig = Figure(figsize=(PAGE_WIDTH, 3.8))
     gs = fig.add_gridspec(2, 2, width_ratios=(50, 1), height_ratios=(1, 1.2), wspace=0.03)
     ax1 = fig.add_subplot(gs[0, 0])
     ax2 = fig.add_subplot(gs[1, 0], sharex=ax1)
@@ -345,11 +344,10 @@ def _series_figure(replay: Replay, path: Path) -> Path:
     ax2.set_xlabel(label("t"))
     ax2.grid(alpha=0.3)
     ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, borderaxespad=0.2)
-    plt.setp(ax1.get_xticklabels(), visible=False)
+    ax1.tick_params(labelbottom=False)
     fig.suptitle(run_title(replay.summary, replay.kind))
     fig.subplots_adjust(left=0.13, right=0.9, top=0.89, bottom=0.12, hspace=0.28)
     fig.savefig(path, dpi=RUN_DPI)
-    plt.close(fig)
     return path
 
 
