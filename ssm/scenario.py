@@ -493,8 +493,13 @@ def apply_overrides(raw: dict[str, Any], overrides: dict[str, Any]) -> dict[str,
     for dotted, value in overrides.items():
         *tables, key = dotted.split(".")
         node = doc
-        for t in tables:
+        for depth, t in enumerate(tables):
             node = node.setdefault(t, {})
+            if not isinstance(node, dict):  # e.g. agents = 1 set before agents.speed
+                where = ".".join(tables[:depth + 1])
+                raise ConfigError(f"{dotted} cannot be set: {where} = {describe(node)} is not "
+                                  f"a table; allowed: a dotted key into a table, e.g. "
+                                  "agents.speed")
         node[key] = value
     return doc
 
