@@ -139,7 +139,7 @@ def _draw_figure(exp, rows, spec, path) -> Path:
     nrow, ncol, panels = panel_grid(exp, groups, panel_dims)
     paired = len(series) > 1 and (s_dim == "planner" or s_dim in exp.get("paired_axes", []))
     width = COLUMN_WIDTH if ncol == 1 else PAGE_WIDTH
-    left = 0.8
+    left = 0.8 if ncol == 1 else 0.9  # a shared label left of the rows' own Δ labels
     panel_w = (width - left) / ncol
     panel_h = panel_w * (0.95 if paired else 0.7) + 0.35
     title = figure_title(exp, spec)
@@ -175,7 +175,7 @@ def _draw_figure(exp, rows, spec, path) -> Path:
     if ncol == 1:
         next(iter(level_axes.values())).set_ylabel(textwrap.fill(label(metric), 30))
     else:
-        fig.supylabel(label(metric), x=0.02 / width * 7, fontsize=7.5)
+        fig.supylabel(label(metric), x=0.01, fontsize=7.5)
     for (r, c), dax in diff_axes.items():
         if c == min(cc for rr, cc in diff_axes if rr == r):
             dax.set_ylabel(f"Δ{symbol(metric)}" + (f" ({unit})" if unit else ""), labelpad=1)
@@ -231,11 +231,8 @@ def _draw_levels(ax, spec, groups, pv, series, s_dim, xs, x_dim) -> list[int]:
         means, errs = np.array(means, float), np.array(errs, float)
         name = _series_label(s_dim, sv)
         colour, marker = f"C{si}", SERIES_MARKERS[si % len(SERIES_MARKERS)]
-        if not bar and ax.get_xscale() == "linear" and len(pos) > 1:
-            # series side by side, so that their intervals do not cover each other
-            dodge = (si - (len(series) - 1) / 2) * 0.012 * float(np.ptp(pos))
-        else:
-            dodge = 0.0
+        # series side by side, so that their intervals do not cover each other
+        shifted = pos if bar else _dodged(ax, pos, si - (len(series) - 1) / 2)
         if bar:
             ok = np.isfinite(means)  # a cell not run gets no bar, not a 0
             ax.bar(pos[ok] + (si - (len(series) - 1) / 2) * width, means[ok], width,
@@ -244,7 +241,7 @@ def _draw_levels(ax, spec, groups, pv, series, s_dim, xs, x_dim) -> list[int]:
         else:
             parts = (slice(0, split), slice(split, None)) if split else (slice(None),)
             for part in parts:
-                ax.errorbar(pos[part] + dodge, means[part], yerr=errs[part], marker=marker,
+                ax.errorbar(shifted[part], means[part], yerr=errs[part], marker=marker,
                             ls=SERIES_LINES[si % len(SERIES_LINES)], capsize=2, color=colour,
                             label=name if part is parts[-1] else None)
         bad = [pos[xi] for xi, b in enumerate(infeasible) if b]
@@ -259,6 +256,20 @@ def _draw_levels(ax, spec, groups, pv, series, s_dim, xs, x_dim) -> list[int]:
     ax.margins(x=0.06)
     ax.grid(alpha=0.3)
     return counts
+
+
+def _dodged(ax, pos: np.ndarray, k: float) -> np.ndarray:
+    """``pos`` moved by ``k`` small steps along the panel's x scale: 1.2 % of the range on a
+    linear axis, 4 % a step on a logarithmic one (0 on a symlog axis by 4 % of its linear
+    part)."""
+    if len(pos) < 2:
+        return pos
+    scale = ax.get_xscale()
+    if scale == "linear":
+        return pos + k * 0.012 * float(np.ptp(pos))
+    step = 1.04 ** k
+    zero = k * 0.04 * (float(np.min(pos[pos > 0])) if (pos > 0).any() else 1.0)
+    return np.where(pos > 0, pos * step, pos + zero)
 
 
 def _draw_differences(ax, spec, groups, pv, series, s_dim, xs, x_dim) -> None:
