@@ -8,7 +8,6 @@ results) and refuses to mix in results of another experiment.
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import sqlite3
@@ -19,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ssm.file_lock import exclusive_lock
 from ssm.validation import ConfigError
 
 SCHEMA_VERSION = 1
@@ -44,7 +44,7 @@ def sweep_lock(path: str | Path) -> Iterator[None]:
     the holder exits, however it exits (SIGKILL included)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    with _flock(p.with_name(p.name + ".lock"), wait=False) as fd:
+    with exclusive_lock(p.with_name(p.name + ".lock"), wait=False) as fd:
         if fd is None:
             raise ConfigError(
                 f"another sweep (pid {_holder(p)}) is running on {p}; allowed: wait for it "
@@ -52,22 +52,6 @@ def sweep_lock(path: str | Path) -> Iterator[None]:
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)
         yield
-
-
-@contextmanager
-def _flock(path: Path, wait: bool) -> Iterator[int | None]:
-    """An exclusive flock of ``path`` (created if missing) held for the block: its file
-    descriptor, or None if ``wait`` is False and another process holds it."""
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
-            held = True
-        except BlockingIOError:
-            held = False
-        yield fd if held else None
-    finally:
-        os.close(fd)
 
 
 def _holder(store: Path) -> str:
@@ -110,7 +94,7 @@ class ResultsStore:
         # exclusive flock of the file (SQLite's own locks are fcntl ones, independent), so
         # the second waits and finds the first one's tables -- and no two connections race
         # for the WAL switch, which can deadlock until the busy timeout
-        with _flock(p, wait=True):
+        with exclusive_lock(p, wait=True):
             return cls._create_or_open(p, identity, experiment)
 
     @classmethod

@@ -29,6 +29,8 @@ from pathlib import Path
 import numba
 from numba import config, njit
 
+from ssm.file_lock import exclusive_lock
+
 HERE = Path(__file__).resolve().parent
 KERNEL_SOURCES = (HERE / "kernels.py", HERE / "evasive_kernels.py", HERE / "curve_kernels.py")
 PREFIX = "ssm-kernels-"
@@ -45,10 +47,6 @@ def sources_digest(sources: Sequence[Path]) -> str:
 
 def writable(folder: Path) -> bool:
     """Whether a file can be made in ``folder`` (made if missing)."""
-    return _writable(folder)
-
-
-def _writable(folder: Path) -> bool:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=folder).close()
@@ -63,7 +61,7 @@ def cache_root(sources: Sequence[Path]) -> Path:
     if config.CACHE_DIR:
         return Path(config.CACHE_DIR)
     in_tree = sources[0].parent / "__pycache__"
-    if _writable(in_tree):
+    if writable(in_tree):
         return in_tree
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ssm"
 
@@ -109,7 +107,8 @@ def compile_turn(tag: str, sources: Sequence[Path] = KERNEL_SOURCES) -> Iterator
     (``tag``: which ones, e.g. a target kind). Once that code has run to the end with this
     version of the sources, a marker in the cache says so and later processes go straight
     through (the loads need no turn); until then they take turns on an exclusive lock in
-    the cache. Where the cache cannot be written (or there is no ``flock``) no lock."""
+    the cache (:func:`ssm.file_lock.exclusive_lock`). Where the cache cannot be written, no
+    lock."""
     folder = cache_dir(sources)
     mark = folder / f".ready-{tag}"
     stamp = sources_stamp(sources)
@@ -117,33 +116,13 @@ def compile_turn(tag: str, sources: Sequence[Path] = KERNEL_SOURCES) -> Iterator
         ready = mark.read_text() == stamp
     except OSError:
         ready = False
-    if ready:
+    if ready or not writable(folder):  # unwritable: nothing to share, no turn to take
         yield
         return
-    with _lock(folder / ".lock"):
+    with exclusive_lock(folder / ".lock"):
         yield
-    with suppress(OSError):  # unwritable: the next process takes its turn again
+    with suppress(OSError):
         mark.write_text(stamp)
-
-
-@contextmanager
-def _lock(path: Path) -> Iterator[None]:
-    try:
-        import fcntl
-    except ImportError:  # Windows
-        fcntl = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    except OSError:  # a cache that cannot be written: nothing to share
-        fd = None
-    try:
-        if fd is not None and fcntl is not None:
-            fcntl.flock(fd, fcntl.LOCK_EX)  # released on close, or by the kernel at exit
-        yield
-    finally:
-        if fd is not None:
-            os.close(fd)
 
 
 kernel = cached_njit(KERNEL_SOURCES)

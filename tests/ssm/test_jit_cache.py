@@ -83,7 +83,7 @@ def test_cache_root_prefers_the_users_numba_dir_then_the_tree_then_the_users_cac
     assert jit.cache_root(jit.KERNEL_SOURCES) == tmp_path / "numba"
     monkeypatch.setattr(jit.config, "CACHE_DIR", "")
     assert jit.cache_root(jit.KERNEL_SOURCES) == jit.HERE / "__pycache__"
-    monkeypatch.setattr(jit, "_writable", lambda folder: False)  # a read-only install
+    monkeypatch.setattr(jit, "writable", lambda folder: False)  # a read-only install
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert jit.cache_root(jit.KERNEL_SOURCES) == tmp_path / "xdg" / "ssm"
 
