@@ -22,14 +22,22 @@ $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
 	$(BIN)/python -m ssm.planners.warm_up
 	touch $(KERNELS)
 
-demo: $(KERNELS)
+# the project's bytecode, written at install: where PYTHONDONTWRITEBYTECODE is set Python
+# would otherwise compile its ~60 modules from source at every start (0.15 s of a run)
+BYTECODE := $(VENV)/.bytecode
+SOURCES := $(wildcard ssm/*.py ssm/*/*.py flight/*.py mission/*.py aircraft/*.py)
+$(BYTECODE): $(STAMP) $(SOURCES)
+	$(BIN)/python -m compileall -q ssm flight mission aircraft
+	touch $(BYTECODE)
+
+demo: $(KERNELS) $(BYTECODE)
 	@echo "The thesis's chapter 4 case study with the heuristic reactive planner."
 	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --out runs/demo
 
-test: $(KERNELS)
+test: $(KERNELS) $(BYTECODE)
 	$(BIN)/python -m pytest -q
 
-bench: $(KERNELS)
+bench: $(KERNELS) $(BYTECODE)
 	$(BIN)/python benchmarks/run_all.py
 
 # docs/figures/ redrawn: every study's figure from its committed store (nothing recomputed),

@@ -400,10 +400,11 @@ def make_planner(scenario, grid: Grid, rng: np.random.Generator,
     """The scenario's planner; ``turn_radius``: the vehicle path model's radius,
     :func:`planning_turn_radius` (default: from the scenario alone)."""
     planner_schema(scenario.planner.name)
+    if turn_radius is None:
+        turn_radius = _scenario_turn_radius(scenario)
     if scenario.planner.name in COMPILED:
         from ssm.planners.warm_up import warm_up_kernels
 
-        warm_up_kernels(scenario.targets.kind)  # not inside the first plan's planning time
-    if turn_radius is None:
-        turn_radius = _scenario_turn_radius(scenario)
+        # this planner's kernels, not inside its first plan's planning time
+        warm_up_kernels(scenario.targets.kind, scenario.planner.name, turn_radius > 0)
     return PLANNERS[scenario.planner.name].factory(scenario, grid, rng, turn_radius)

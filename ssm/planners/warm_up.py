@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -14,52 +15,74 @@ from ssm.planners import jit, kernels
 from ssm.planners.base import PlanningState
 from ssm.planners.policies import FSOAPlanner, HybridPlanner, ReactivePlanner, Schedule
 
-_WARM: set[str] = set()  # the target kinds whose kernels this process has ready
+# the warm-up plans (below) this process has made, with the curved path model or not
+_WARM: set[tuple[Callable[[float], None], bool]] = set()
 KINDS = ("random", "evasive")
+PATH_MODELS = (False, True)  # the agile and the vehicle path model (D63, D65)
 
 
-def warm_up_kernels(kind: str = "random") -> None:
-    """Compile the planning kernels of the planners for targets of ``kind`` (random:
-    chapter 4 and 6.2; evasive: chapter 5 and 6.3), or load them from numba's cache, once per
-    process and before any plan is timed: the first plan's planning time is then the
-    planner's, not the compiler's (with an empty cache: about 50 s of one core for the
-    random kind, 25-45 s for the evasive one; loading them from the cache 0.1-0.6 s)."""
-    if kind in _WARM:
+def warm_up_kernels(kind: str = "random", planner: str | None = None,
+                    curved: bool | None = None) -> None:
+    """Compile the planning kernels of ``planner`` (default: every compiled planner) for
+    targets of ``kind`` (random: chapter 4 and 6.2; evasive: chapter 5 and 6.3) and for the
+    ``curved`` (vehicle) or straight (agile) path model (default: both), or load them from
+    numba's cache, once per process and before any plan is timed: the first plan's planning
+    time is then the planner's, not the compiler's (with an empty cache: about 50 s of one
+    core for every random kind's planner, 25-45 s for the evasive ones; loading one
+    planner's from the cache 0.1-0.3 s, all of them 0.5-0.7 s)."""
+    plans = _PLANS[kind]
+    names = tuple(plans) if planner is None else (planner,)
+    models = PATH_MODELS if curved is None else (curved,)
+    todo = {(plans[n], c) for n in names if n in plans for c in models} - _WARM
+    if not todo:
         return
     with jit.compile_turn(kind):  # processes that start cold at once compile it once
-        if kind == "evasive":
-            _warm_up_evasive()
-        else:
-            _warm_up_random()
-    _WARM.add(kind)
+        for plan, c in sorted(todo, key=lambda t: (t[0].__name__, t[1])):
+            plan(5.0 if c else 0.0)
+            _WARM.add((plan, c))
 
 
-def _warm_up_random() -> None:
-    # the Python annealing loop (hybrid) calls the shared schedule and acceptance test
-    kernels.temperature(1.0, 0.1, 0, 2)
-    kernels.downhill_accepted(0.0, 1.0, 1.0, 0.5)
+def _random_state() -> PlanningState:
     from ssm.grid import Grid
     from ssm.planners.base import KnownTarget
-    from ssm.planners.cooperative import CooperativePlanner
 
     grid = Grid(5, 5, 4.0, 2)
-    rng = np.random.default_rng(0)
-    tiny = Schedule(2, 0.05, 0.0005)
-    state = PlanningState(
+    return PlanningState(
         time=0.0, grid=grid, dt=0.2, horizon=1.0, speed=20.0,
         positions=np.array([[2.0, 2.0], [18.0, 18.0]]), headings=np.zeros(2),
         p_unknown=np.full(grid.n_cells, 0.01), known=(KnownTarget(0, 12, 0.0, 1.0),),
         degrade=np.ones(8))
-    solo = state.restricted_to((0,))
-    for r in (0.0, 5.0):  # the agile and the vehicle path model (D63)
-        FSOAPlanner(tiny, 0.05, rng, turn_radius=r).plan(solo)
-        ReactivePlanner(tiny, 0.05, rng, 2, turn_radius=r).plan(solo)
-        HybridPlanner(tiny, 0.05, rng, 1, (2,), tiny, start_iterations=2,
-                      turn_radius=r).plan(solo)
-        CooperativePlanner(tiny, 0.05, rng, 2, turn_radius=r).plan(state)
 
 
-def _warm_up_evasive() -> None:
+_TINY = Schedule(2, 0.05, 0.0005)
+
+
+def _fsoa(r: float) -> None:
+    FSOAPlanner(_TINY, 0.05, np.random.default_rng(0), turn_radius=r).plan(
+        _random_state().restricted_to((0,)))
+
+
+def _reactive(r: float) -> None:  # also each agent of the non-cooperative team (chapter 6)
+    ReactivePlanner(_TINY, 0.05, np.random.default_rng(0), 2, turn_radius=r).plan(
+        _random_state().restricted_to((0,)))
+
+
+def _hybrid(r: float) -> None:
+    # the Python annealing loop calls the shared schedule and acceptance test
+    kernels.temperature(1.0, 0.1, 0, 2)
+    kernels.downhill_accepted(0.0, 1.0, 1.0, 0.5)
+    HybridPlanner(_TINY, 0.05, np.random.default_rng(0), 1, (2,), _TINY, start_iterations=2,
+                  turn_radius=r).plan(_random_state().restricted_to((0,)))
+
+
+def _cooperative(r: float) -> None:
+    from ssm.planners.cooperative import CooperativePlanner
+
+    CooperativePlanner(_TINY, 0.05, np.random.default_rng(0), 2, turn_radius=r).plan(
+        _random_state())
+
+
+def _evasive(r: float) -> None:
     # one joint plan compiles the one annealing kernel that every evasive planner shares
     from ssm.grid import Grid
     from ssm.occupancy import OccupancyMaps, OccupancyModel
@@ -74,9 +97,17 @@ def _warm_up_evasive() -> None:
         trigger="initial", maps=maps, step=0)
     tiny = Schedule(2, 0.3, 0.003)
     rng = np.random.default_rng(0)
-    for r in (0.0, 5.0):  # the agile and the vehicle path model (D63, D65)
-        JointDynamicPlanner(tiny, rng, independent=tiny, turn_radius=r).plan(state)
-        DynamicPlanner(tiny, rng, turn_radius=r).plan(state.restricted_to((0,)))
+    JointDynamicPlanner(tiny, rng, independent=tiny, turn_radius=r).plan(state)
+    DynamicPlanner(tiny, rng, turn_radius=r).plan(state.restricted_to((0,)))
+
+
+# what each compiled planner (ssm.planners.COMPILED) plans with, by target kind; the evasive
+# planners share one annealing kernel, so each warms it up whole
+_PLANS = {
+    "random": {"fsoa": _fsoa, "reactive": _reactive, "hybrid": _hybrid,
+               "cooperative": _cooperative, "noncooperative": _reactive},
+    "evasive": {"dynamic": _evasive, "cooperative": _evasive, "noncooperative": _evasive},
+}
 
 
 def cache_counts() -> tuple[int, int]:
