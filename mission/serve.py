@@ -798,11 +798,37 @@ def _floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
     return vals
 
 
+# the ranges of the numeric options: what a MAVLink message can carry and an aircraft fly
+# (--height 1e308 overflowed VFR_HUD's float), the scenario's bounds where it has them
+_RANGES = {"--speed": (0.1, 1000.0, "m/s"), "--turn-radius": (0.0, 100_000.0, "m"),
+           "--height": (1.0, 10_000.0, "m"), "--speedup": (0.001, 10_000.0, "x"),
+           "--rate": (0.1, 1000.0, "Hz"), "--item-timeout": (0.001, 3600.0, "s"),
+           "--duration": (0.0, 1e9, "s")}
+_ORIGIN = ((-90.0, 90.0), (-180.0, 180.0), (-500.0, 9000.0), (-360.0, 360.0))
+
+
+def _check_ranges(args: argparse.Namespace) -> None:
+    for option, (lo, hi, unit) in _RANGES.items():
+        value = getattr(args, option[2:].replace("-", "_"))
+        if value is not None and not lo <= value <= hi:  # NaN fails too
+            raise ValueError(f"{option} = {value:g} is not allowed; allowed: {lo:g} to "
+                             f"{hi:g} {unit}")
+
+
 def config_from_args(args: argparse.Namespace) -> ServeConfig:
     """A :class:`ServeConfig` from parsed arguments; one-line ValueErrors on bad input."""
+    _check_ranges(args)
     o = _floats(args.origin, "--origin", 3, 4)
+    for v, (lo, hi) in zip(o, _ORIGIN, strict=False):
+        if not lo <= v <= hi:
+            raise ValueError(f"--origin = {args.origin!r} is not allowed; allowed: "
+                             "LAT,LON,ALT_AMSL[,HEADING_DEG] with latitude -90..90, "
+                             "longitude -180..180, altitude -500..9000 m, heading -360..360")
     geo = GeoReference(o[0], o[1], o[2], o[3] if len(o) == 4 else 0.0)
     sx, sy, sc = _floats(args.start, "--start", 3, 3)
+    if not (abs(sx) <= 1e7 and abs(sy) <= 1e7):
+        raise ValueError(f"--start = {args.start!r} is not allowed; allowed: X,Y within "
+                         "10,000 km of the origin")
     if args.retries is not None and not 0 <= args.retries <= 1000:
         raise ValueError(f"--retries = {args.retries} is not allowed; allowed: 0..1000")
     if not 1 <= args.system <= 255:

@@ -35,6 +35,15 @@ def check_buildable(scenario: Scenario) -> None:
         problem = wind_problem(a.speed, a.wind)
         if problem:
             raise ConfigError(f"agents.wind = {list(a.wind)} {problem}")
+    if a.vehicle_kind == "mavlink":
+        from mission.link import parse_connection
+        from mission.mavlink_vehicle import connection_for_agent
+
+        try:  # every agent's (the port plus its index), before anything connects
+            for i in range(a.count):
+                parse_connection(connection_for_agent(a.vehicle, i))
+        except ValueError as e:
+            raise ConfigError(f"agents.vehicle = '{a.vehicle}': {e}") from None
 
 
 def make_vehicles(scenario: Scenario) -> list[Vehicle]:
@@ -61,8 +70,10 @@ def run_scenario(scenario: Scenario, *, seed=None, out_dir=None, progress: bool 
     mission. Once the vehicles are built (a speed an aircraft cannot trim at is refused
     first), ``warn`` gets :func:`flyability_warnings`. Returns the
     :class:`ssm.results.MissionResult`."""
+    from ssm.resources import check_fits, estimate
     from ssm.runner import run_mission
 
+    check_fits(estimate(scenario, recorded=out_dir is not None), out_dir=out_dir)
     vehicles = make_vehicles(scenario)
     if warn is not None:
         warn(flyability_warnings(scenario))

@@ -18,7 +18,7 @@ from ssm.validation import (
     one_line,
     output_file,
     output_folder,
-    positive_int_arg,
+    workers_arg,
 )
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -110,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "scenario's)")
     sweep.add_argument("--cases", type=cases_arg, help="cases per cell and planner "
                        "(overrides the file's 'cases')")
-    sweep.add_argument("--workers", type=positive_int_arg,
+    sweep.add_argument("--workers", type=workers_arg,
                        help="local worker processes (default: all cores)")
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on an existing dask.distributed cluster, e.g. "
@@ -250,11 +250,17 @@ def run_folder_name(scenario) -> str:
 def cmd_run(args) -> int:
     from ssm.build import check_buildable, run_scenario
     from ssm.recording import write_json
+    from ssm.resources import check_fits, estimate
     from ssm.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
     check_buildable(scenario)
-    out = output_folder(args.out or Path("runs") / run_folder_name(scenario), "--out")
+    target = args.out or Path("runs") / run_folder_name(scenario)
+    need = estimate(scenario)
+    check_fits(need, out_dir=target)  # before the run folder is made
+    if need.large and not args.quiet:
+        print(f"ssm: this run needs {need.line()}", file=sys.stderr)
+    out = output_folder(target, "--out")
     progress = not args.quiet and sys.stderr.isatty()
     result = run_scenario(scenario, out_dir=out, progress=progress, warn=_warn)
     s = result.summary
@@ -339,8 +345,12 @@ def cmd_check(args) -> int:
     from ssm.scenario import load_scenario
     if _is_experiment_file(args.scenario):
         return _check_experiment(args)
+    from ssm.resources import check_fits, estimate
+
     s = load_scenario(args.scenario, _overrides(args))
     check_vehicles(s)
+    need = estimate(s)
+    check_fits(need)  # what ssm run would refuse, ssm check refuses
     warnings = flyability_warnings(s)
     radius = path_radius_of(s)
     a = s.arena
@@ -354,8 +364,8 @@ def cmd_check(args) -> int:
     print("  routes: " + (
         f"waypoints valued on the vehicle's predicted flight at radius {radius:.1f} m "
         "(planner.path_model 'vehicle')" if radius > 0 else
-        f"agile, turning on the spot (planner.path_model '{s.planner.path_model}')"),
-        flush=True)
+        f"agile, turning on the spot (planner.path_model '{s.planner.path_model}')"))
+    print(f"  a run needs {need.line()}", flush=True)
     _warn(warnings)
     return EXIT_OK
 
@@ -433,11 +443,16 @@ def cmd_sweep(args) -> int:
     exp = _study(args) if args.vary else load_experiment(args.experiment, _overrides(args))
     out = output_folder(args.out or Path("results") / exp.name, "--out")
     if args.dry_run:
-        from ssm.sweep import STORE_NAME
+        from ssm.sweep import STORE_NAME, check_sweep_fits
         from ssm.sweep_plan import plan_sweep
 
+        need = check_sweep_fits(exp, args.workers, args.cases or exp.cases,
+                                cluster=bool(args.scheduler))
         plan = plan_sweep(exp, out / STORE_NAME, args.cases or exp.cases)
-        print(f"{exp.name}: " + "\n  ".join(plan.lines(args.workers or os.cpu_count() or 1)))
+        lines = plan.lines(args.workers or os.cpu_count() or 1)
+        if need is not None:
+            lines.append(f"a mission needs up to {need.line()}")
+        print(f"{exp.name}: " + "\n  ".join(lines))
         return EXIT_OK
     try:
         outcome = run_sweep(exp, out, cases=args.cases, workers=args.workers,

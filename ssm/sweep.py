@@ -15,7 +15,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -240,13 +240,12 @@ def _start_worker(parent: int, kinds: tuple[str, ...]) -> None:
             warm_up_kernels(kind)
 
 
-def compiled_kinds(tasks: Iterable[CaseTask]) -> list[str]:
-    """The target kinds of the tasks whose planners run compiled kernels (one scenario
-    parsed per cell and planner)."""
-    from ssm.planners import COMPILED
+def cell_scenarios(tasks: Iterable[CaseTask]) -> list:
+    """One parsed :class:`ssm.scenario.Scenario` per cell and planner of ``tasks`` (a case
+    whose scenario does not parse is left to report itself)."""
     from ssm.scenario import scenario_from_dict
 
-    kinds: set[str] = set()
+    out = []
     seen: set[tuple[str, str]] = set()
     for task in tasks:
         cell = (repr(sorted(task.cell.items())), task.planner)
@@ -254,12 +253,42 @@ def compiled_kinds(tasks: Iterable[CaseTask]) -> list[str]:
             continue
         seen.add(cell)
         try:
-            scenario = scenario_from_dict(task.scenario)
+            out.append(scenario_from_dict(task.scenario))
         except Exception:  # the case itself reports it
             continue
-        if scenario.planner.name in COMPILED:
-            kinds.add(scenario.targets.kind)
-    return sorted(kinds)
+    return out
+
+
+def compiled_kinds(tasks: Iterable[CaseTask]) -> list[str]:
+    """The target kinds of the tasks whose planners run compiled kernels."""
+    from ssm.planners import COMPILED
+
+    return sorted({s.targets.kind for s in cell_scenarios(tasks)
+                   if s.planner.name in COMPILED})
+
+
+def check_sweep_fits(exp: Experiment, workers: int | None, cases: int,
+                     cluster: bool = False):
+    """The worst :class:`ssm.resources.Estimate` of a mission of ``exp`` (the most memory
+    and the most CPU of one scenario per cell and planner); refused (ConfigError) where
+    ``workers`` of them at once cannot fit in this machine's memory (not checked for a
+    cluster's workers) or one would take longer than a mission may
+    (:func:`ssm.resources.check_fits`)."""
+    from ssm.resources import check_fits, estimate
+
+    firsts = tasks_for(exp, exp.case_list(1))
+    needs = [estimate(s, recorded=False) for s in cell_scenarios(firsts)]
+    if not needs:
+        return None
+    biggest = max(needs, key=lambda e: e.memory)
+    longest = max(needs, key=lambda e: e.cpu_s)
+    # no more missions at once than workers, nor than the sweep has missions
+    n = 1 if cluster else min(workers or os.cpu_count() or 1,
+                                     len(exp.cells) * len(exp.planners) * cases)
+    if not cluster:
+        check_fits(biggest, workers=n, what="a mission of this sweep")
+    check_fits(replace(longest, memory=0, disk=0), what="a mission of this sweep")
+    return replace(longest, memory=biggest.memory, parts=biggest.parts)  # the worst of each
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -318,6 +347,9 @@ def run_sweep(
     """Run every case of ``exp`` not yet in the store at ``out_dir``; resumable."""
     n_cases = exp.cases if cases is None else cases
     store_path = Path(out_dir) / STORE_NAME
+    need = check_sweep_fits(exp, workers, n_cases, cluster=bool(scheduler))  # before the store
+    if progress and need is not None and need.large:
+        print(f"{exp.name}: a mission needs up to {need.line()}", file=sys.stderr)
     # a cluster is reached before the store is made: a bad address leaves nothing behind
     cluster = DaskCluster(scheduler) if scheduler else None
     try:

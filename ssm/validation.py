@@ -340,6 +340,7 @@ def positive_float_arg(text: str) -> float:
 
 
 MAX_CASES = 1_000_000  # cases per cell and planner, in an experiment file or --cases
+MAX_WORKERS = 1024  # local worker processes of a sweep (each a Python process of 0.1-0.3 GB)
 #: The speeds a UAV (an agent, a plan file's, --speed) may fly, m/s: below, a flight of a
 #: plan's legs takes years of simulated time (a plan at 1e-12 m/s hung ssm export)
 SPEED_RANGE = (0.1, 1000.0)
@@ -365,6 +366,17 @@ def speed_arg(text: str) -> float:
     problem = speed_problem(value)
     if problem:
         raise argparse.ArgumentTypeError(f"{text!r} {problem}")
+    return value
+
+
+def workers_arg(text: str) -> int:
+    """argparse ``type=`` for --workers: a whole number in [1, MAX_WORKERS]."""
+    import argparse
+
+    value = positive_int_arg(text)
+    if value > MAX_WORKERS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer in "
+                                         f"[1, {MAX_WORKERS}] (local worker processes)")
     return value
 
 
