@@ -121,7 +121,7 @@ def test_a_run_folder_larger_than_the_free_disk_is_refused(tmp_path, monkeypatch
     need = estimate(load_scenario(CH4, {}))
     monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(
         10 * GiB, 10 * GiB, need.disk // 2))
-    with pytest.raises(ConfigError, match="would write about .* free; allowed: a shorter"):
+    with pytest.raises(ConfigError, match=r"would write about .* free; allowed: a shorter"):
         check_fits(need, out_dir=tmp_path / "new" / "run")  # a folder not made yet
     check_fits(need)  # without a run folder nothing is written
 
