@@ -64,7 +64,10 @@ def peak_rss_mb() -> float:
         f"s = load_scenario({str(CASE)!r}, {{'output.figures': False}})\n"
         "with tempfile.TemporaryDirectory() as d:\n"
         "    run_mission(s, out_dir=d)\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
+        # VmHWM: ru_maxrss would keep this benchmark's own peak, inherited across the exec
+        "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM:')]\n"
+        "print(int(hwm[0].split()[1]) / 1024 if hwm else\n"
+        "      resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip())

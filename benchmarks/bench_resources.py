@@ -1,10 +1,11 @@
 """How close ssm.resources' estimate comes to what missions take (issue 45): for a set of
 scenarios of every planner family, vehicle and size, each run in a fresh process without
-and with a run folder, the peak resident memory (the kernel's ru_maxrss) and the CPU time
+and with a run folder, the peak resident memory (the kernel's VmHWM) and the CPU time
 of the mission against the estimate, and the plans made against the estimated count.
 
-Usage: python benchmarks/bench_resources.py [--quick]   (docs/performance.md "Resource
-estimates"; the constants of ssm/resources.py were fitted on this set)
+Usage: python benchmarks/bench_resources.py [--quick | --held-out]   (docs/performance.md
+"Resource estimates"; the constants of ssm/resources.py were fitted on CASES, and
+--held-out measures six shapes they were not fitted on)
 """
 
 from __future__ import annotations
@@ -45,6 +46,17 @@ CASES = [
            **BIG}),
 ]
 QUICK = [0, 6, 8, 13, 16]
+# shapes the constants were not fitted on (--held-out)
+HELD_OUT = [
+    (CH4, {"planner.name": "fsoa", "targets.count": 20, "planner.horizon": 20}),
+    (CH4, {"planner.name": "reactive", "targets.count": 10, "agents.vehicle": "dubins",
+           "agents.turn_radius": 40, "arena.length": 200, "arena.width": 200}),
+    (CH5, {"arena.length": 160, "arena.width": 160, "targets.count": 8}),
+    (CH6E, {"agents.count": 5, "time.duration": 100}),
+    (CH6, {"planner.name": "noncooperative", "targets.count": 15, "time.duration": 100}),
+    (CH4, {"planner.name": "greedy", "targets.count": 400, "arena.length": 800,
+           "arena.width": 800, "time.duration": 20}),
+]
 
 PROBE = """
 import json, resource, sys, time
@@ -53,7 +65,11 @@ from ssm.scenario import load_scenario
 s = load_scenario(sys.argv[1], json.loads(sys.argv[2]))
 t0 = time.process_time()
 r = run_scenario(s, out_dir=sys.argv[3] if len(sys.argv) > 3 else None)
-print(json.dumps({"peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+# VmHWM, this address space's peak (ru_maxrss keeps a forking parent's across the exec)
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")]
+peak = (int(hwm[0].split()[1]) * 1024 if hwm
+        else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+print(json.dumps({"peak": peak,
                   "cpu": time.process_time() - t0, "plans": r.summary["replans"]}))
 """
 
@@ -67,6 +83,8 @@ def measure(file: str, over: dict, folder: str | None) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help=f"only cases {QUICK}")
+    ap.add_argument("--held-out", action="store_true",
+                    help="the shapes the estimate's constants were not fitted on instead")
     args = ap.parse_args()
     sys.path.insert(0, str(ROOT))
     from ssm.resources import MiB, estimate
@@ -75,7 +93,7 @@ def main() -> int:
     print(f"{'case':<62} {'run folder':>10} {'MiB':>6} {'est':>6} {'x':>5} {'CPU s':>6} "
           f"{'est':>6} {'x':>5} {'plans':>6} {'est':>6}")
     mem, cpu = [], []
-    for i, (file, over) in enumerate(CASES):
+    for i, (file, over) in enumerate(HELD_OUT if args.held_out else CASES):
         if args.quick and i not in QUICK:
             continue
         over = {**over, "output.figures": False}

@@ -804,7 +804,6 @@ _RANGES = {"--speed": (0.1, 1000.0, "m/s"), "--turn-radius": (0.0, 100_000.0, "m
            "--height": (1.0, 10_000.0, "m"), "--speedup": (0.001, 10_000.0, "x"),
            "--rate": (0.1, 1000.0, "Hz"), "--item-timeout": (0.001, 3600.0, "s"),
            "--duration": (0.0, 1e9, "s")}
-_ORIGIN = ((-90.0, 90.0), (-180.0, 180.0), (-500.0, 9000.0), (-360.0, 360.0))
 
 
 def _check_ranges(args: argparse.Namespace) -> None:
@@ -819,11 +818,6 @@ def config_from_args(args: argparse.Namespace) -> ServeConfig:
     """A :class:`ServeConfig` from parsed arguments; one-line ValueErrors on bad input."""
     _check_ranges(args)
     o = _floats(args.origin, "--origin", 3, 4)
-    for v, (lo, hi) in zip(o, _ORIGIN, strict=False):
-        if not lo <= v <= hi:
-            raise ValueError(f"--origin = {args.origin!r} is not allowed; allowed: "
-                             "LAT,LON,ALT_AMSL[,HEADING_DEG] with latitude -90..90, "
-                             "longitude -180..180, altitude -500..9000 m, heading -360..360")
     geo = GeoReference(o[0], o[1], o[2], o[3] if len(o) == 4 else 0.0)
     sx, sy, sc = _floats(args.start, "--start", 3, 3)
     if not (abs(sx) <= 1e7 and abs(sy) <= 1e7):

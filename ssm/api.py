@@ -127,16 +127,17 @@ def load_results(store: str | Path) -> pd.DataFrame:
 
 def run_sweep(experiment: Experiment | str | Path, out: str | Path | None = None, *,
               cases: int | None = None, workers: int | None = None,
-              scheduler: str | None = None, progress: bool = False) -> pd.DataFrame:
+              scheduler: str | None = None, progress: bool = False,
+              allow_mixed: bool = False) -> pd.DataFrame:
     """Run (or resume) an experiment's sweep into the store at ``out`` (default
-    results/NAME), as ``ssm sweep`` does, and return the store as :func:`load_results`
-    does."""
+    results/NAME), as ``ssm sweep`` does (a store of other code or settings is refused
+    unless ``allow_mixed``), and return the store as :func:`load_results` does."""
     from ssm.sweep import run_sweep as sweep
 
     exp = experiment if isinstance(experiment, Experiment) else load_experiment(experiment)
     folder = Path(out) if out is not None else Path("results") / exp.name
     outcome = sweep(exp, folder, cases=cases, workers=workers, scheduler=scheduler,
-                    progress=progress)
+                    progress=progress, allow_mixed=allow_mixed)
     return load_results(outcome.store)
 
 

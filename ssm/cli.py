@@ -121,6 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="print the cells, the missions, what the store holds and an "
                        "estimate of the compute for the rest (from the store's timings, "
                        "else a probe of one mission per planner); run nothing else")
+    sweep.add_argument("--allow-mixed", action="store_true",
+                       help="add to a store that holds rows of other code or settings "
+                       "(refused without it; ssm report lists the versions a store pools)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=cmd_sweep)
 
@@ -456,7 +459,8 @@ def cmd_sweep(args) -> int:
         return EXIT_OK
     try:
         outcome = run_sweep(exp, out, cases=args.cases, workers=args.workers,
-                            scheduler=args.scheduler, progress=not args.quiet)
+                            scheduler=args.scheduler, progress=not args.quiet,
+                            allow_mixed=args.allow_mixed)
     except KeyboardInterrupt:
         print(f"ssm: interrupted; finished cases are in {out}; rerun the same command to "
               "resume", file=sys.stderr)

@@ -5,6 +5,7 @@ thesis's planning-time Tables 4.1, 5.1 and 6.1-6.6."""
 
 from __future__ import annotations
 
+import json
 import math
 from collections import defaultdict
 from typing import Any
@@ -158,6 +159,40 @@ def _ordered_keys(exp: dict[str, Any], dims: list[str]) -> list[tuple]:
     return keys
 
 
+def code_labels(rows: list[ResultRow]) -> dict[str, int]:
+    """Rows by the label of the code that made them ("unknown" where not recorded)."""
+    from ssm.provenance import CodeVersion
+
+    out: dict[str, int] = {}
+    for r in rows:
+        v = CodeVersion.from_json(r.code)
+        label = "unknown" if v is None else v.label
+        out[label] = out.get(label, 0) + 1
+    return out
+
+
+def provenance_line(rows: list[ResultRow]) -> str:
+    """Which code versions the tables pool (issue 49), and how many rows each made."""
+    labels = code_labels(rows)
+    counts = ", ".join(f"{n} rows of {label}" for label, n in
+                       sorted(labels.items(), key=lambda kv: (-kv[1], kv[0])))
+    settings = {(json.dumps(r.cell, sort_keys=True), r.planner): set() for r in rows}
+    for r in rows:
+        settings[(json.dumps(r.cell, sort_keys=True), r.planner)].add(r.settings)
+    mixed = sum(len(v - {None}) > 1 for v in settings.values())
+    note = (f" {mixed} cell-planner pairs pool rows run with different settings."
+            if mixed else "")
+    if len(labels) > 1:
+        return f"**The tables pool rows of {len(labels)} code versions:** {counts}.{note}"
+    if not labels:
+        return "No rows yet."
+    (label, n), = labels.items()
+    if label == "unknown":
+        return (f"Code version: not recorded for all {n} rows (they predate the store's "
+                f"provenance columns).{note}")
+    return f"Code version: {label} (all {n} rows).{note}"
+
+
 def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
     total = len(rows)
     failed = [r for r in rows if r.status not in ("completed", "infeasible")]
@@ -167,6 +202,8 @@ def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
         f"Experiment `{exp['name']}` ({exp['source']}), seed {exp['seed']}: {total} cases "
         f"recorded of {exp['cases']} per cell and planner; {len(failed)} failed.",
         "Means over completed cases with Student-t 95 % confidence intervals.",
+        "",
+        provenance_line(rows),
     ]
     for metric in exp["metrics"]:
         parts += ["", f"## {metric}", "", metric_table(exp, rows, metric)]

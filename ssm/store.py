@@ -3,7 +3,10 @@ cases finish (one transaction per case), so a sweep killed at any moment, even b
 keeps every case it recorded and a rerun of the same command runs only the rest.
 
 The store remembers the experiment's identity (a hash of everything that determines the
-results) and refuses to mix in results of another experiment.
+results) and refuses to mix in results of another experiment. Every row records the code
+that made it (:class:`ssm.provenance.CodeVersion`) and the settings it ran with (the
+resolved scenario, kept once per distinct value in the ``settings`` table); rows of a store
+written before they were recorded (schema 1) hold neither, and read as unknown.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from typing import Any
 from ssm.file_lock import exclusive_lock
 from ssm.validation import ConfigError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: each row's code version and settings (issue 49)
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,11 @@ class ResultRow:
     error: str | None
     metrics: dict[str, Any]
     timing: dict[str, Any]
+    code: str | None = None  # CodeVersion.to_json() of the code that made it; None: unknown
+    settings: str | None = None  # ssm.provenance.settings_text of the scenario it ran
+
+
+_SETTINGS_TABLE = "CREATE TABLE IF NOT EXISTS settings (hash TEXT PRIMARY KEY, value TEXT NOT NULL)"
 
 
 @contextmanager
@@ -80,6 +88,7 @@ class ResultsStore:
     def __init__(self, path: str | Path, conn: sqlite3.Connection) -> None:
         self.path = Path(path)
         self._conn = conn
+        self._has_provenance: bool | None = None  # schema 2's columns (looked up once)
 
     # ------------------------------------------------------------------ opening
 
@@ -116,8 +125,9 @@ class ResultsStore:
                     "CREATE TABLE results (key TEXT PRIMARY KEY, cell TEXT NOT NULL, "
                     "planner TEXT NOT NULL, case_index INTEGER NOT NULL, status TEXT NOT NULL, "
                     "error TEXT, metrics TEXT NOT NULL, timing TEXT NOT NULL, "
-                    "finished_at REAL NOT NULL)"
+                    "finished_at REAL NOT NULL, code TEXT, settings TEXT)"
                 )
+                store._conn.execute(_SETTINGS_TABLE)
                 store._conn.executemany(
                     "INSERT INTO meta VALUES (?, ?)",
                     [("schema_version", str(SCHEMA_VERSION)), ("identity", identity),
@@ -137,6 +147,20 @@ class ResultsStore:
                 store._conn.execute("UPDATE meta SET value = ? WHERE key = 'experiment'",
                                     (json.dumps(experiment, sort_keys=True),))
         return store
+
+    def _migrate(self) -> None:
+        """Schema 1 to 2, inside the transaction of the first row added (a sweep refused
+        before it adds one leaves the store as it was): the provenance columns, empty for
+        the rows already there, whose code and settings nobody recorded."""
+        c = self._conn
+        c.execute("ALTER TABLE results ADD COLUMN code TEXT")
+        c.execute("ALTER TABLE results ADD COLUMN settings TEXT")
+        c.execute(_SETTINGS_TABLE)
+        c.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
+        c.execute("INSERT OR REPLACE INTO meta VALUES ('migrated', ?)", (
+            f"schema 1 -> 2 on {time.strftime('%Y-%m-%d')}: the "
+            f"{c.execute('SELECT COUNT(*) FROM results').fetchone()[0]} rows before hold no "
+            "code version or settings (unknown)",))
 
     @classmethod
     def open_existing(cls, path: str | Path) -> ResultsStore:
@@ -198,25 +222,70 @@ class ResultsStore:
 
     def add(self, row: ResultRow) -> None:
         """Record one finished case (its own transaction: on disk when this returns)."""
+        digest = None
+        if row.settings is not None:
+            from ssm.provenance import settings_hash
+
+            digest = settings_hash(row.settings)
         with self._conn:
+            if not self._provenance:
+                self._migrate()
+                self._has_provenance = True
+            if digest is not None:
+                self._conn.execute("INSERT OR IGNORE INTO settings VALUES (?, ?)",
+                                   (digest, row.settings))
             self._conn.execute(
-                "INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (row.key, json.dumps(row.cell, sort_keys=True), row.planner, row.case,
                  row.status, row.error, json.dumps(row.metrics, sort_keys=True),
-                 json.dumps(row.timing, sort_keys=True), time.time()),
+                 json.dumps(row.timing, sort_keys=True), time.time(), row.code, digest),
             )
 
+    @property
+    def _provenance(self) -> bool:
+        """Whether the store records code and settings (schema 2)."""
+        if self._has_provenance is None:
+            cols = {r[1] for r in self._conn.execute("PRAGMA table_info(results)")}
+            self._has_provenance = "code" in cols
+        return self._has_provenance
+
     def rows(self) -> list[ResultRow]:
+        """Every row; ``code`` None where unknown, ``settings`` the settings' text."""
+        extra = (", r.code, s.value FROM results r LEFT JOIN settings s ON s.hash = r.settings"
+                 if self._provenance else ", NULL, NULL FROM results r")
         try:
             cur = self._conn.execute(
-                "SELECT key, cell, planner, case_index, status, error, metrics, timing "
-                "FROM results ORDER BY key")
+                "SELECT r.key, r.cell, r.planner, r.case_index, r.status, r.error, r.metrics, "
+                f"r.timing{extra} ORDER BY r.key")
             return [
-                ResultRow(k, json.loads(c), p, i, s, e, json.loads(m), json.loads(t))
-                for k, c, p, i, s, e, m, t in cur
+                ResultRow(k, json.loads(c), p, i, s, e, json.loads(m), json.loads(t), code, st)
+                for k, c, p, i, s, e, m, t, code, st in cur
             ]
         except (sqlite3.DatabaseError, json.JSONDecodeError) as exc:
             raise ConfigError(f"{self.path} is corrupt ({exc})") from None
+
+    def provenance(self) -> dict[tuple[str | None, str | None], int]:
+        """Rows by (code version's JSON, settings hash); None where unknown."""
+        if not self._provenance:
+            n = self._conn.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+            return {(None, None): n} if n else {}
+        return {(c, st): n for c, st, n in self._conn.execute(
+            "SELECT code, settings, COUNT(*) FROM results GROUP BY code, settings")}
+
+    def settings_value(self, digest: str) -> str:
+        """The settings' text recorded under ``digest``."""
+        return self._conn.execute("SELECT value FROM settings WHERE hash = ?",
+                                  (digest,)).fetchone()[0]
+
+    def settings_of(self) -> dict[tuple[str, str], set[str | None]]:
+        """The settings hashes recorded per (cell, planner)."""
+        if not self._provenance:
+            return {}
+        out: dict[tuple[str, str], set[str | None]] = {}
+        for cell, planner, st in self._conn.execute(
+                "SELECT DISTINCT cell, planner, settings FROM results"):
+            out.setdefault((cell, planner), set()).add(st)
+        return out
 
     def close(self) -> None:
         self._conn.close()

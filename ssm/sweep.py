@@ -10,6 +10,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import itertools
+import json
 import multiprocessing
 import os
 import sys
@@ -46,11 +47,12 @@ def run_case(task: CaseTask) -> ResultRow:
 
     from ssm.build import run_scenario
     from ssm.planners.fixed_pattern import InfeasiblePattern
-    from ssm.scenario import apply_overrides, scenario_from_dict
+    from ssm.provenance import code_version, settings_text
 
+    settings = None
     try:
-        doc = apply_overrides(task.scenario, {"output.figures": False, "output.trace": False})
-        scenario = scenario_from_dict(doc)
+        scenario = case_scenario(task)
+        settings = settings_text(scenario)
         seed = np.random.SeedSequence(task.entropy, spawn_key=task.seed_words)
         result = run_scenario(scenario, seed=seed)
         metrics, timing = flatten_summary(result.summary)
@@ -63,17 +65,38 @@ def run_case(task: CaseTask) -> ResultRow:
         status, error = "error", f"{type(exc).__name__}: {exc}"
     timing["worker_max_rss_mb"] = _max_rss_mb()
     return ResultRow(task.key, task.cell, task.planner, task.index, status, error, metrics,
-                     timing)
+                     timing, code_version().to_json(), settings)
+
+
+def case_scenario(task: CaseTask):
+    """The :class:`ssm.scenario.Scenario` a case runs: its cell's, without figures or a
+    trace (a sweep writes no run folder)."""
+    from ssm.scenario import apply_overrides, scenario_from_dict
+
+    doc = apply_overrides(task.scenario, {"output.figures": False, "output.trace": False})
+    return scenario_from_dict(doc)
 
 
 def _lost_case(task: CaseTask, why: str) -> ResultRow:
-    """The row of a case whose worker died under it (recorded as failed, with why)."""
+    """The row of a case whose worker died under it (recorded as failed, with why, and the
+    sweep's own code version)."""
+    from ssm.provenance import code_version
+
     return ResultRow(task.key, task.cell, task.planner, task.index, "error",
-                     f"WorkerLost: {why}", {}, {})
+                     f"WorkerLost: {why}", {}, {}, code_version().to_json())
 
 
 def _max_rss_mb() -> float | None:
-    """Peak resident memory of this worker process so far (MB), or None where unknown."""
+    """Peak resident memory of this worker process so far (MB), or None where unknown:
+    Linux's VmHWM, the peak of this address space (ru_maxrss keeps the peak of the process
+    that forked the worker, across its exec), else ru_maxrss."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
     try:
         import resource
     except ImportError:  # Windows
@@ -335,6 +358,51 @@ def experiment_record(exp: Experiment, cases: int) -> dict[str, Any]:
     }
 
 
+def check_provenance(store: ResultsStore, tasks: list[CaseTask], allow_mixed: bool) -> None:
+    """Refuse (ConfigError, one line) to add the rows of ``tasks`` to a store holding rows
+    of other code (other sources: a commit that changed only the docs is the same code) or
+    whose cell ran with other settings, unless ``allow_mixed``."""
+    from ssm.provenance import (
+        CodeVersion,
+        code_version,
+        settings_difference,
+        settings_hash,
+        settings_text,
+    )
+
+    if allow_mixed or not tasks:
+        return
+    here = code_version()
+    others: dict[str, int] = {}
+    for (code, _), n in store.provenance().items():
+        v = CodeVersion.from_json(code)
+        if v is None or v.sources != here.sources:
+            label = "unknown (not recorded)" if v is None else v.label
+            others[label] = others.get(label, 0) + n
+    allowed = ("allowed: --allow-mixed to add to them (ssm report lists the versions it "
+               "pools), or another --out")
+    if others:
+        held = ", ".join(f"{n} of {label}" for label, n in sorted(others.items()))
+        raise ConfigError(f"{store.path} holds rows made by other code ({held}); this is "
+                          f"{here.label}; {allowed}")
+    recorded = store.settings_of()
+    for task in tasks:
+        cell = json.dumps(task.cell, sort_keys=True)
+        stored = {h for h in recorded.get((cell, task.planner), set()) if h is not None}
+        if not stored:
+            continue
+        try:
+            text = settings_text(case_scenario(task))
+        except Exception:  # the case itself reports it
+            continue
+        if settings_hash(text) not in stored:
+            old = store.settings_value(next(iter(sorted(stored))))
+            raise ConfigError(
+                f"{store.path} holds rows of {task.planner} at {cell} run with other "
+                f"settings ({settings_difference(old, text)}); {allowed}")
+        recorded[(cell, task.planner)] = set()  # checked
+
+
 def run_sweep(
     exp: Experiment,
     out_dir: str | Path,
@@ -343,8 +411,11 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    allow_mixed: bool = False,
 ) -> SweepOutcome:
-    """Run every case of ``exp`` not yet in the store at ``out_dir``; resumable."""
+    """Run every case of ``exp`` not yet in the store at ``out_dir``; resumable. A store
+    that holds rows of other code or settings is refused unless ``allow_mixed``
+    (:func:`check_provenance`)."""
     n_cases = exp.cases if cases is None else cases
     store_path = Path(out_dir) / STORE_NAME
     need = check_sweep_fits(exp, workers, n_cases, cluster=bool(scheduler))  # before the store
@@ -354,14 +425,14 @@ def run_sweep(
     cluster = DaskCluster(scheduler) if scheduler else None
     try:
         with sweep_lock(store_path):
-            return _sweep(exp, store_path, n_cases, workers, cluster, progress)
+            return _sweep(exp, store_path, n_cases, workers, cluster, progress, allow_mixed)
     finally:
         if cluster is not None:
             cluster.close()
 
 
 def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
-           cluster: DaskCluster | None, progress: bool) -> SweepOutcome:
+           cluster: DaskCluster | None, progress: bool, allow_mixed: bool) -> SweepOutcome:
     store = ResultsStore.create_or_open(store_path, exp.identity(), experiment_record(exp, n_cases))
     try:
         all_cases = exp.case_list(n_cases)
@@ -373,6 +444,7 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
         bookkeeping = 0.0
         if todo:
             tasks = tasks_for(exp, todo)
+            check_provenance(store, tasks, allow_mixed)
             executor = cluster or LocalProcesses(workers, warm=compiled_kinds(tasks))
             bar = _bar(len(all_cases), already, exp.name, progress)
             try:

@@ -99,7 +99,7 @@ def test_upload_download_and_diff_keep_the_promise_for_any_option_value(served, 
 @pytest.mark.parametrize(("option", "value", "says"), [
     ("--height", "1e308", "--height = 1e+308 is not allowed; allowed: 1 to 10000 m"),
     ("--speed", "nan", "--speed = nan is not allowed; allowed: 0.1 to 1000 m/s"),
-    ("--origin", "91,0,0", "--origin = '91,0,0' is not allowed; allowed: LAT,LON,ALT_AMSL"),
+    ("--rate", "0", "--rate = 0 is not allowed; allowed: 0.1 to 1000 Hz"),
 ])
 def test_serve_refuses_what_no_message_can_carry(option, value, says, capsys):
     # found by the fuzzer: --height 1e308 overflowed VFR_HUD's float in the serving loop

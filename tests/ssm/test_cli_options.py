@@ -154,7 +154,7 @@ def test_report_csv_goes_to_standard_output_and_parquet_needs_a_file(capsys):
     store = ROOT / "docs" / "results" / "turning_radius.sqlite"
     assert main(["report", str(store), "--format", "csv"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("key,planner,case,status,error,turn_radius,") and len(lines) == 181
+    assert lines[0].startswith("key,planner,case,status,error,code,turn_radius,") and len(lines) == 181
     assert main(["report", str(store), "--format", "parquet"]) == 2
     assert "--out FILE" in capsys.readouterr().err
 

@@ -26,7 +26,11 @@ from ssm.build import run_scenario
 from ssm.scenario import load_scenario
 s = load_scenario(sys.argv[1], json.loads(sys.argv[2]))
 run_scenario(s)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+# VmHWM, the peak of this address space: ru_maxrss would keep the (larger) peak of the
+# process the test runner forked this one from, across the exec
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")]
+print(int(hwm[0].split()[1]) * 1024 if hwm else resource.getrusage(
+    resource.RUSAGE_SELF).ru_maxrss * 1024)
 """
 
 
