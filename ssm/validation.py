@@ -369,26 +369,24 @@ def speed_arg(text: str) -> float:
     return value
 
 
-def workers_arg(text: str) -> int:
-    """argparse ``type=`` for --workers: a whole number in [1, MAX_WORKERS]."""
-    import argparse
+def _bounded_int_arg(limit: int, what: str):
+    """argparse ``type=``: a whole number in [1, ``limit``] (``what`` it counts)."""
 
-    value = positive_int_arg(text)
-    if value > MAX_WORKERS:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer in "
-                                         f"[1, {MAX_WORKERS}] (local worker processes)")
-    return value
+    def parse(text: str) -> int:
+        import argparse
+
+        value = positive_int_arg(text)
+        if value > limit:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer in "
+                                             f"[1, {limit}] ({what})")
+        return value
+
+    return parse
 
 
-def cases_arg(text: str) -> int:
-    """argparse ``type=`` for --cases: a whole number in [1, MAX_CASES], as the file's key."""
-    import argparse
-
-    value = positive_int_arg(text)
-    if value > MAX_CASES:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer in "
-                                         f"[1, {MAX_CASES}] (as an experiment's cases)")
-    return value
+#: argparse ``type=`` for --cases, bounded as the file's key, and for --workers
+cases_arg = _bounded_int_arg(MAX_CASES, "as an experiment's cases")
+workers_arg = _bounded_int_arg(MAX_WORKERS, "local worker processes")
 
 
 def positive_int_arg(text: str) -> int:

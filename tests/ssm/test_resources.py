@@ -144,3 +144,14 @@ def test_sizes_and_durations_read_as_a_person_reads_them():
     assert [size(v) for v in (512, 3.5 * MiB, 2.25 * GiB)] == ["512 B", "3.5 MiB", "2.2 GiB"]
     assert [duration(v) for v in (40, 720, 3 * 3600, 40 * 86400, 3 * 365 * 86400)] == [
         "40 s", "12 min", "3.0 h", "40 days", "3 years"]
+
+
+def test_workers_are_bounded(capsys):
+    # found by the fuzzer: --workers 9999999999999999999999 was taken (a process a mission)
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", str(ROOT / "examples" / "experiments" / "fig4_18.toml"),
+              "--workers", "9999999999999999999999", "--dry-run"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err == ("ssm sweep: error: argument --workers: '9999999999999999999999' is not "
+                   "allowed; allowed: an integer in [1, 1024] (local worker processes)\n")
