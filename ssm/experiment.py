@@ -58,6 +58,7 @@ TIMINGS = (
     "planning_cpu_s.max",
     "wall_time_s",
     "worker_max_rss_mb",  # peak memory of the worker process after this case
+    "reference_plan_cpu_s",  # ssm.reference_plan: the same plan, timed beside the case
 )
 
 
@@ -379,7 +380,7 @@ _FIGURE = {
 }
 _TABLE = {
     "name": Field(name_string, help="name the table"),
-    "metric": Field(_metric, "planning_time_s.mean"),
+    "metric": Field(_metric, "planning_cpu_s.mean"),
     "rows": Field(string, "planner"),
     "columns": Field(string, help="name the axis whose values are the columns"),
     "title": Field(string, ""),
@@ -533,13 +534,15 @@ def study_of_scenario(scenario: str | Path, vary: dict[str, list[Any]], *,
         "seed": int(base.get("seed", 0)) if seed is None else seed,
         "cases": cases,
         "planners": list(planners) or ([own] if own else []),
-        "metrics": [metric, "planning_time_s.mean"],
+        "metrics": [metric, "planning_cpu_s.mean"],
         "set": dict(overrides or {}),
         "axes": {k: list(v) for k, v in vary.items()},
         "planner_settings": dict(planner_settings or {}),
         "figures": [{"name": "study", "metric": metric, "x": first, "series": "planner",
                      "kind": "line", "panels": [k for k in vary if k != first][:2]}],
-        "tables": [{"name": "study", "metric": metric, "rows": "planner", "columns": first}],
+        "tables": [{"name": "study", "metric": metric, "rows": "planner", "columns": first},
+                   {"name": "planning_time", "metric": "planning_cpu_s.mean", "rows": "planner",
+                    "columns": first, "title": "mean planning CPU time per plan"}],
     }
     try:
         return experiment_from_dict(raw, p)

@@ -15,6 +15,11 @@ from ssm.store import ResultRow
 
 
 def metric_value(row: ResultRow, metric: str) -> Any:
+    """A metric or timing figure of the row; "A/B" is the ratio of two (e.g. the planning
+    CPU per plan in reference plans, ``planning_cpu_s.mean/reference_plan_cpu_s``)."""
+    if "/" in metric:
+        a, b = (metric_value(row, m) for m in metric.split("/", 1))
+        return a / b if isinstance(a, int | float) and isinstance(b, int | float) and b else None
     return row.metrics.get(metric, row.timing.get(metric))
 
 
@@ -69,7 +74,8 @@ def pivot_table(exp: dict[str, Any], rows: list[ResultRow], spec: dict[str, Any]
     if spec.get("planner"):  # (absent from stores made before the key)
         rows = [r for r in rows if r.planner == spec["planner"]]
     groups = group(rows, [r_dim, c_dim])
-    unit = " s" if spec["metric"].startswith(("planning_", "wall_time_s")) else ""
+    unit = " s" if spec["metric"].startswith(("planning_", "wall_time_s")) and "/" not in spec[
+        "metric"] else ""
     lines = [f"| {r_dim} \\ {c_dim} | " + " | ".join(map(str, c_vals)) + " |",
              "|" + "---|" * (len(c_vals) + 1)]
     for rv in r_vals:
@@ -193,6 +199,11 @@ def provenance_line(rows: list[ResultRow]) -> str:
     return f"Code version: {label} (all {n} rows).{note}"
 
 
+def _cpu(metric: str) -> str:
+    """The CPU-time figure of a planning-time metric (planning_time_s.X -> planning_cpu_s.X)."""
+    return metric.replace("planning_time_s", "planning_cpu_s")
+
+
 def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
     total = len(rows)
     failed = [r for r in rows if r.status not in ("completed", "infeasible")]
@@ -218,10 +229,16 @@ def render_report(exp: dict[str, Any], rows: list[ResultRow]) -> str:
             for metric in exp["metrics"]:
                 parts += ["", f"## {metric}: {dim} {level} − {base}, paired on the same cases",
                           "", paired_table(exp, rows, metric, dim, level, base)]
-    specs = exp["tables"] or ([{
-        "name": "planning time", "metric": "planning_time_s.mean", "rows": "planner",
-        "columns": exp["axes"][0]["name"], "title": "mean planning time per plan",
-    }] if exp["axes"] else [])
+    specs = list(exp["tables"] or ([{
+        "name": "planning_time", "metric": "planning_cpu_s.mean", "rows": "planner",
+        "columns": exp["axes"][0]["name"], "title": "mean planning CPU time per plan",
+    }] if exp["axes"] else []))
+    if any("reference_plan_cpu_s" in r.timing for r in rows):
+        specs += [dict(spec, name=f"{spec['name']}_in_reference_plans",
+                       metric=f"{_cpu(spec['metric'])}/reference_plan_cpu_s",
+                       title=f"{spec['title'] or spec['name']}, in reference plans (the "
+                       "same plan timed beside each case: comparable across machines)")
+                  for spec in specs if spec["metric"].startswith("planning_")]
     for spec in specs:
         parts += ["", f"## {spec['title'] or spec['name']}", "",
                   f"mean of `{spec['metric']}` per case"

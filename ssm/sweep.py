@@ -64,6 +64,10 @@ def run_case(task: CaseTask) -> ResultRow:
         metrics, timing = {}, {}
         status, error = "error", f"{type(exc).__name__}: {exc}"
     timing["worker_max_rss_mb"] = _max_rss_mb()
+    with contextlib.suppress(Exception):  # a timing, not a result: never fails a case
+        from ssm.reference_plan import reference_plan_cpu_s
+
+        timing["reference_plan_cpu_s"] = reference_plan_cpu_s()  # this machine, now
     return ResultRow(task.key, task.cell, task.planner, task.index, status, error, metrics,
                      timing, code_version().to_json(), settings)
 

@@ -137,3 +137,38 @@ def test_the_long_table_names_each_rows_code(tmp_path):
 def _fresh_version_cache():
     yield
     ssm.provenance.code_version.cache_clear()
+
+
+def test_each_row_times_the_reference_plan_and_the_report_divides_by_it(tmp_path):
+    """Issue 49 item 7: planning times in CPU time, and in reference plans (the same plan
+    timed beside each case), so that tables from different machines compare."""
+    import statistics
+
+    from ssm.report import metric_value
+
+    assert _sweep(tmp_path / "s", 1, "--planners", "reactive") == 0
+    store = ResultsStore.open_existing(tmp_path / "s")
+    rows = store.rows()
+    for r in rows:
+        ref = r.timing["reference_plan_cpu_s"]
+        assert 1e-4 < ref < 1.0
+        assert metric_value(r, "planning_cpu_s.mean/reference_plan_cpu_s") == (
+            r.timing["planning_cpu_s.mean"] / ref)
+    report = render_report(store.experiment, rows)
+    assert "## mean planning CPU time per plan, in reference plans" in report
+    table = report.split("in reference plans")[1].split("##")[0]
+    row = next(line for line in table.splitlines() if line.startswith("| reactive"))
+    by_count = {r.cell["targets.count"]: r for r in rows}
+    expect = [statistics.fmean([by_count[n].timing["planning_cpu_s.mean"]
+                                / by_count[n].timing["reference_plan_cpu_s"]]) for n in (2, 3)]
+    shown = [float(v) for v in row.strip("| ").split(" | ")[1:]]
+    assert shown == pytest.approx(expect, rel=2e-3)  # printed to 3 significant digits
+    store.close()
+
+
+def test_a_ratio_of_a_missing_or_zero_figure_is_none():
+    from ssm.report import metric_value
+
+    r = ResultRow("k", {}, "p", 0, "completed", None, {"a": 2.0}, {"b": 0.0, "c": 4.0})
+    assert metric_value(r, "a/c") == 0.5
+    assert metric_value(r, "a/b") is None and metric_value(r, "a/nosuch") is None
