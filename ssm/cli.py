@@ -386,10 +386,12 @@ def _check_experiment(args) -> int:
     before it runs), and what it would run."""
     from ssm.experiment import load_experiment
     from ssm.scenario import scenario_from_dict
+    from ssm.sweep import check_sweep_fits
 
     exp = load_experiment(args.scenario, _overrides(args))
     base = scenario_from_dict(exp.base)
     missions = len(exp.cells) * len(exp.planners) * exp.cases
+    need = check_sweep_fits(exp, None, exp.cases)  # what ssm sweep would refuse
     print(f"{args.scenario}: ok (experiment '{exp.name}')")
     print(f"  base scenario: {base.name}")
     for axis in exp.axes:
@@ -397,6 +399,8 @@ def _check_experiment(args) -> int:
     print(f"  {len(exp.cells)} cells x {len(exp.planners)} planners ({', '.join(exp.planners)})"
           f" x {exp.cases} cases = {missions} missions; 'ssm sweep {args.scenario} --dry-run'"
           " estimates their compute")
+    if need is not None:
+        print(f"  a mission needs up to {need.line()}")
     return EXIT_OK
 
 
