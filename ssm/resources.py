@@ -127,7 +127,8 @@ def estimate(scenario: Scenario, *, recorded: bool = True) -> Estimate:
             _RECORDED_COPIES * frames * frame)
         if not evasive:
             parts[f"the belief log ({plans:,} plans)"] = int(2 * plans * 4 * N)
-        disk = (S * (40 * m + 30 * n + 20) + frames * (n * N // 8 if evasive else 2 * N)
+        trace = S * (40 * m + 30 * n + 20) if s.output.trace else 0  # trace.csv
+        disk = (trace + frames * (n * N // 8 if evasive else 2 * N)
                 + plans * (4 * N + 600) + 100_000)
     cpu = (_START_S[process] + _START_PER_CELL_S * N
            + S * (m * (_STEP_S + _VEHICLE_STEP_S.get(kind, 0.0))

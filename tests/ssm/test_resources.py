@@ -64,6 +64,8 @@ def test_the_estimate_grows_with_every_size():
     assert wide.memory > base.memory and wide.plans < base.plans
     assert estimate(load_scenario(CH4, {}), recorded=False).disk == 0
     assert base.disk > 0
+    untraced = estimate(load_scenario(CH4, {"planner.name": "reactive", "output.trace": False}))
+    assert untraced.disk < base.disk  # what the disk refusal suggests must help
 
 
 def test_a_run_that_cannot_fit_in_memory_is_refused_before_anything_is_written(tmp_path,
