@@ -1,7 +1,6 @@
 """The chapter 4 planners: the planning model against an independent simulation, Theorems 4.5
-and 4.7 as statistical tests, the two-target situation of Fig. 4.19, and bad parameters."""
+and 4.7 as statistical tests, and bad parameters (Fig. 4.19: test_fig_4_19.py)."""
 
-import itertools
 import math
 from pathlib import Path
 
@@ -10,12 +9,11 @@ import pytest
 
 from ssm.cli import main
 from ssm.planners import kernels, make_planner
-from ssm.planners.base import KnownTarget, PlanningState
+from ssm.planners.base import PlanningState
 from ssm.planners.model import PlanModel
 from ssm.planners.policies import (
     FSOA,
     BranchState,
-    FSOAPlanner,
     ReactivePlanner,
     Schedule,
     hybrid_value,
@@ -279,37 +277,7 @@ def test_hybrid_settings_reach_the_planner():
     assert (default.control_variate, default.start_iterations) == (True, 3000)
 
 
-# ---------------------------------------------------------------------- Fig. 4.19
-
-
-def two_known_targets_state() -> tuple[PlanningState, float]:
-    """Fig. 4.19: only two known targets (p_s 0.8), the rest of the arena searched."""
-    doc = apply_overrides(load_toml(CASE_STUDY), {"targets.p_stay": 0.8})
-    scenario = scenario_from_dict(doc)
-    loop = MissionLoop(scenario, seed=1)
-    grid = loop.grid
-    # the thesis gives no positions: two targets 28 m apart, the UAV between them
-    a, b = grid.cell_at(36.0, 50.0), grid.cell_at(64.0, 50.0)
-    state = PlanningState(
-        time=0.0, grid=grid, dt=0.2, horizon=10.0, speed=20.0,
-        positions=np.array([[50.0, 50.0]]), headings=np.array([0.0]),
-        p_unknown=np.full(grid.n_cells, 1e-6),
-        known=(KnownTarget(0, a, 0.0, 1.0), KnownTarget(1, b, 0.0, 1.0)),
-        degrade=loop.targets.degrade,
-    )
-    return state, scenario.belief.loss_threshold
-
-
-def test_fig_4_19_reactive_goes_back_and_forth_and_beats_fsoa():
-    state, thr = two_known_targets_state()
-    rng = np.random.default_rng(0)
-    reactive = ReactivePlanner(Schedule(600, 0.05, 0.0005), thr, rng, samples=64).plan(state)
-    fsoa = FSOAPlanner(Schedule(600, 0.05, 0.0005), thr, np.random.default_rng(0)).plan(state)
-    monitors = reactive.info["monitors"][0]
-    assert monitors.count(0) >= 2 and monitors.count(1) >= 2, monitors
-    switches = sum(1 for x, y in itertools.pairwise(monitors) if x != y)
-    assert switches >= 3, monitors  # back and forth between the two targets
-    assert reactive.value > fsoa.value
+# Fig. 4.19 (two known targets): tests/ssm/test_fig_4_19.py
 
 
 def test_same_seed_same_plan():
