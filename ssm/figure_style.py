@@ -54,6 +54,7 @@ QUANTITIES: dict[str, Quantity] = {
     "planning_cpu_s.max": Quantity("longest planning CPU time", "s"),
     "wall_time_s": Quantity("wall time per mission", "s"),
     "worker_max_rss_mb": Quantity("worker peak memory", "MB"),
+    "reference_plan_cpu_s": Quantity("CPU time of the reference plan", "s"),
     # sweep axes (scenario keys and the experiments' named axes)
     "planner": Quantity("planner"),
     "turn_radius": Quantity(r"turning radius $r_c$", "m"),

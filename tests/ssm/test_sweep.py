@@ -204,7 +204,8 @@ def test_report_and_plot_aggregate_the_store(tmp_path, capsys):
     est = mean_ci(vals)
     line = next(ln for ln in out.splitlines() if ln.startswith("| 5 | greedy | 3 |"))
     assert f"{est.mean:.4g}" in line and f"{est.low:.4g}" in line
-    assert "mean planning time per plan" in out
+    assert "mean planning CPU time per plan" in out
+    assert "mean planning CPU time per plan, in reference plans" in out  # D76
     assert (tmp_path / "r" / "report.md").read_text() in out
     assert main(["plot", str(tmp_path / "r")]) == 0
     png = tmp_path / "r" / "tiny.png"
