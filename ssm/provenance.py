@@ -48,6 +48,13 @@ class CodeVersion:
         return None if text is None else cls(**json.loads(text))
 
 
+def code_label(code: str | None) -> str:
+    """The label of a row's stored code version (:meth:`CodeVersion.to_json`), "unknown"
+    where none was recorded."""
+    v = CodeVersion.from_json(code)
+    return "unknown" if v is None else v.label
+
+
 def _source_files(root: Path) -> list[Path]:
     return sorted(p for pkg in PACKAGES for p in (root / pkg).rglob("*")
                   if p.suffix in SOURCE_SUFFIXES and p.is_file()

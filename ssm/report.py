@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from typing import Any
 
 from ssm.stats import Estimate, mean_ci, paired_ratio_ci
@@ -165,26 +165,16 @@ def _ordered_keys(exp: dict[str, Any], dims: list[str]) -> list[tuple]:
     return keys
 
 
-def code_labels(rows: list[ResultRow]) -> dict[str, int]:
-    """Rows by the label of the code that made them ("unknown" where not recorded)."""
-    from ssm.provenance import CodeVersion
-
-    out: dict[str, int] = {}
-    for r in rows:
-        v = CodeVersion.from_json(r.code)
-        label = "unknown" if v is None else v.label
-        out[label] = out.get(label, 0) + 1
-    return out
-
-
 def provenance_line(rows: list[ResultRow]) -> str:
     """Which code versions the tables pool (issue 49), and how many rows each made."""
-    labels = code_labels(rows)
+    from ssm.provenance import code_label
+
+    labels = Counter(code_label(r.code) for r in rows)
     counts = ", ".join(f"{n} rows of {label}" for label, n in
                        sorted(labels.items(), key=lambda kv: (-kv[1], kv[0])))
-    settings = {(json.dumps(r.cell, sort_keys=True), r.planner): set() for r in rows}
+    settings: dict[tuple, set] = defaultdict(set)
     for r in rows:
-        settings[(json.dumps(r.cell, sort_keys=True), r.planner)].add(r.settings)
+        settings[json.dumps(r.cell, sort_keys=True), r.planner].add(r.settings)
     mixed = sum(len(v - {None}) > 1 for v in settings.values())
     note = (f" {mixed} cell-planner pairs pool rows run with different settings."
             if mixed else "")

@@ -112,23 +112,18 @@ def arrays_from_trace(path: Path, grid: Grid, kind: str, dt: float) -> MissionAr
                          belief, wide["reward"].to_numpy(dtype=float))
 
 
-def _code_label(code: str | None) -> str:
-    from ssm.provenance import CodeVersion
-
-    v = CodeVersion.from_json(code)
-    return "unknown" if v is None else v.label
-
-
 def results_frame(rows) -> pd.DataFrame:
     """One row per mission of a results store (:class:`ssm.store.ResultRow`): ``key``,
     ``planner``, ``case``, ``status``, ``error``, ``code`` (the label of the code version
     that made it, "unknown" where not recorded), one column per axis of its cell, every
     metric under its own name and every timing figure as ``timing.NAME``."""
+    from ssm.provenance import code_label
+
     records = []
     for r in rows:
         rec: dict[str, Any] = {"key": r.key, "planner": r.planner, "case": r.case,
                                "status": r.status, "error": r.error,
-                               "code": _code_label(r.code)}
+                               "code": code_label(r.code)}
         rec.update(r.cell)
         rec.update(r.metrics)
         rec.update({f"timing.{k}": v for k, v in r.timing.items()})
