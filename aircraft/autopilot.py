@@ -70,6 +70,7 @@ ROLL_INTEGRATOR_BAND = math.radians(3.0)  # the roll integrator runs only this n
 ROLL_INTEGRATOR_LEAK_S = 0.5  # s: ... and outside that band it decays with this time constant
 BANK_RATE_LIMIT = math.radians(120.0)  # rad/s: how fast the bank command may change
 RATE_HZ = 120.0
+SCHEDULE_EVERY = 12  # steps between updates of scheduled gains (10 Hz at 120 Hz)
 ENERGY_BANDWIDTH_RATIO = 3.0  # energy loops / outer (height, speed) loops
 ACCEL_FILTER_TAU = 0.25  # s, of the first-order low-pass on the measured dV/dt
 ACCEL_MAX_G = 0.1  # largest commanded dV/dt (g)
@@ -518,11 +519,27 @@ class Autopilot:
     call from :attr:`g`); assigning a new :attr:`g` takes effect at the next step."""
 
     def __init__(self, gains: AutopilotGains, dt: float = 1.0 / RATE_HZ) -> None:
+        self.trim_gains = gains  # the design at the trim the aircraft is reset to
         self.g = gains
         self.dt = dt
+        self.schedule = None
         self.reset()
 
+    def use_schedule(self, schedule) -> None:
+        """Schedule the gains on ``schedule`` (:class:`aircraft.schedule.GainSchedule`)
+        from now on: every :data:`SCHEDULE_EVERY` steps :attr:`g` becomes the schedule's
+        gains at the reference speed, the speed command followed at the speed loop's own
+        rate k_V (a constant command at the trim speed leaves the trim design in place);
+        ``None`` flies :attr:`g` as it is."""
+        self.schedule = schedule
+        self.v_ref = self.v_applied = self.g.airspeed
+        self.elevator_ff = self.g.elevator_trim - self.trim_gains.elevator_trim
+
     def reset(self) -> None:
+        self.g = self.trim_gains
+        self.v_ref = self.v_applied = self.g.airspeed  # the schedule's reference speed
+        self.elevator_ff = 0.0  # the scheduled elevator trim beyond the one set at reset
+        self._since_schedule = 0
         self.z_phi = 0.0
         self.phi_c = 0.0  # the rate-limited bank command (the trim is wings level)
         self.z_e = 0.0
@@ -541,6 +558,10 @@ class Autopilot:
         ``fcs/elevator-cmd-norm`` (on top of the pitch trim the trim left in
         ``fcs/pitch-trim-cmd-norm``), ``fcs/throttle-cmd-norm``, ``fcs/aileron-cmd-norm``
         and ``fcs/rudder-cmd-norm`` (absolute)."""
+        if self.schedule is not None:
+            self._since_schedule += 1
+            if self._since_schedule >= SCHEDULE_EVERY:
+                self._follow_schedule(v_c)
         g, dt = self.g, self.dt
         lim = g.bank_limit
         phi_c = -lim if phi_c < -lim else (lim if phi_c > lim else phi_c)
@@ -606,7 +627,23 @@ class Autopilot:
         # pitch, with the pitch rate of a level turn fed forward (not damped away)
         sphi, cphi = math.sin(phi), math.cos(phi)
         q_turn = G0 / (vt if vt > 1.0 else 1.0) * sphi * sphi / (cphi if cphi > 0.3 else 0.3)
-        elevator = g.pitch_sign * (g.pitch_kp * (g.theta_trim + th - theta) - g.pitch_kd * (q - q_turn))
-        lo, hi = -1.0 - g.elevator_trim, 1.0 - g.elevator_trim
+        elevator = (g.pitch_sign * (g.pitch_kp * (g.theta_trim + th - theta) - g.pitch_kd * (q - q_turn))
+                    + self.elevator_ff)
+        # the pitch trim set at reset stays in fcs/pitch-trim-cmd-norm
+        base = self.trim_gains.elevator_trim
+        lo, hi = -1.0 - base, 1.0 - base
         elevator = lo if elevator < lo else (hi if elevator > hi else elevator)
         return elevator, throttle, aileron, rudder
+
+    def _follow_schedule(self, v_c: float) -> None:
+        """Every :data:`SCHEDULE_EVERY` steps: the reference speed one update on (first
+        order at k_V, exact for a held command) and, if it moved, the gains there."""
+        self._since_schedule = 0
+        s = self.schedule
+        v_c = s.low if v_c < s.low else (s.high if v_c > s.high else v_c)
+        self.v_ref += (v_c - self.v_ref) * (1.0 - math.exp(-SCHEDULE_EVERY * self.dt
+                                                           * self.g.tecs_kv))
+        if abs(self.v_ref - self.v_applied) > 1e-3:
+            self.v_applied = self.v_ref
+            self.g = s.at(self.v_ref)
+            self.elevator_ff = self.g.elevator_trim - self.trim_gains.elevator_trim

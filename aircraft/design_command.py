@@ -157,6 +157,8 @@ def run_aircraft(args) -> int:
     )
     lines += ["targets:", *target_lines(rep.targets)]
     lines.extend(f"note: {n}" for n in rep.notes)
+    checks = _schedule_checks(args.model, trim)
+    lines += schedule_lines(checks)
     print("\n".join(lines))
     if args.json is not None:
         doc = {
@@ -172,9 +174,38 @@ def run_aircraft(args) -> int:
             "steps": {k: asdict(s) for k, s in rep.steps.items()},
             "gains": asdict(g),
             "flyability": flyability_doc(args.model, spec, trim, fdm),
+            "schedule": [asdict(c) for c in checks],
         }
         _write_json(args.json, doc)
-    return 0 if rep.ok() else 1
+    return 0 if rep.ok() and all(c.ok() for c in checks) else 1
+
+
+def _schedule_checks(model: str, trim) -> list:
+    """The gain schedule of an aircraft trimmed at ``trim``, checked at its design points
+    and half-way between them (aircraft.schedule.check_schedule)."""
+    from aircraft.jsbsim_vehicle import designed_autopilot, scheduled_autopilot
+    from aircraft.schedule import check_schedule
+
+    s = scheduled_autopilot(model, trim.airspeed, trim.altitude)
+    reports = {v: designed_autopilot(model, v, trim.altitude) for v in s.speeds}
+    return check_schedule(model, trim.altitude, s, reports)
+
+
+def schedule_lines(checks) -> list[str]:
+    """The gain schedule's part of the report: one line per design point and per speed
+    half-way between two."""
+    designed = [c.speed for c in checks if c.designed]
+    out = [f"gain schedule: designed at {', '.join(f'{v:.4g}' for v in designed)} m/s, "
+           "interpolated between (scheduled on the commanded airspeed; between two designs "
+           "the scheduled gains are checked on the aircraft linearised there):"]
+    for c in checks:
+        zeta = "" if c.dutch_roll_zeta is None else f", Dutch roll zeta {c.dutch_roll_zeta:.2f}"
+        state = ("margins met" if c.ok() else "margins NOT MET: " + ", ".join(c.short)
+                 if c.stable else "closed loop UNSTABLE")
+        missed = "" if not c.missed or not c.ok() else "; not met: " + "; ".join(c.missed)
+        out.append(f"  {c.speed:7.2f} m/s {'design ' if c.designed else 'between'}  "
+                   f"{state}{zeta}{missed}")
+    return out
 
 
 def info_aircraft(args) -> int:

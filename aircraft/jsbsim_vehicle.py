@@ -32,6 +32,7 @@ import numpy as np
 from aircraft.autopilot import Autopilot, DesignReport, design_autopilot
 from aircraft.linearize import linearize
 from aircraft.models import FT, get_spec, load_fdm
+from aircraft.schedule import GainSchedule, schedule_speeds
 from aircraft.trim import (
     DEFAULT_LATITUDE,
     DEFAULT_LONGITUDE,
@@ -62,15 +63,17 @@ def wind_problem(speed: float, wind: tuple[float, float]) -> str | None:
             "upwind ground speed 0.4 V, the downwind turn 2.6 times as wide)")
 
 
-def guidance_params(spec, speed: float, l1_damping: float = 0.75) -> L1Params:
+def guidance_params(spec, speed: float, l1_damping: float = 0.75,
+                    wind: tuple[float, float] = (0.0, 0.0)) -> L1Params:
     """The aircraft's default L1 guidance at ``speed``: L1 distance 2 r_min (period
     pi 2 r_min / (zeta V)), acceptance radius r_min, loiter radius 2 r_min, bank limit the
-    spec's, r_min the level turn at the bank limit. A Dubins model of the aircraft
-    (``ssm fly --vehicle dubins``) flies the same guidance."""
+    spec's, r_min the level turn at the bank limit. In a steady ``wind`` the acceptance
+    radius is each turn's radius over the ground (:class:`flight.guidance.L1Params`). A
+    Dubins model of the aircraft (``ssm fly --vehicle dubins``) flies the same guidance."""
     r_min = spec.turn_radius(speed)
     return L1Params(period=math.pi * 2.0 * r_min / (l1_damping * speed), damping=l1_damping,
                     bank_limit=spec.bank_limit, acceptance_radius=r_min,
-                    loiter_radius=2.0 * r_min)
+                    loiter_radius=2.0 * r_min, airspeed=speed, wind=tuple(wind))
 
 
 BANK_MARGIN = math.radians(20.0)  # transient bank overshoot tolerated beyond the limit
@@ -83,6 +86,23 @@ def designed_autopilot(model: str, speed: float, altitude: float) -> DesignRepor
     computed once per process and condition: several aircraft of one scenario share it."""
     fdm, trim = trim_model(model, speed, altitude)
     return design_autopilot(linearize(fdm, trim), get_spec(model))
+
+
+def schedule_range(spec, speed: float) -> tuple[float, float]:
+    """The airspeeds (m/s) an aircraft trimmed at ``speed`` has gains for: its cruise
+    range, widened to take in the trim speed."""
+    return min(spec.cruise_speed_min, speed), max(spec.cruise_speed_max, speed)
+
+
+@lru_cache(maxsize=16)
+def scheduled_autopilot(model: str, speed: float, altitude: float) -> GainSchedule:
+    """The autopilot designed at :func:`aircraft.schedule.schedule_speeds` of the cruise
+    range and at ``speed`` (m/s), at ``altitude`` (m), as one :class:`GainSchedule`; once per
+    process and condition (about 0.5 s of CPU per design point)."""
+    low, high = schedule_range(get_spec(model), speed)
+    speeds = schedule_speeds(low, high, speed)
+    return GainSchedule(speeds, tuple(designed_autopilot(model, v, altitude).gains
+                                      for v in speeds))
 
 
 # MIL-F-8785C categories: probability-of-exceedance index of JSBSim's Milspec model and the
@@ -155,7 +175,7 @@ class JSBSimVehicle:
         # what its planners plan at (D63): the measured steady turn where the composition
         # root gives it (aircraft.turning), else the level-turn formula
         self.turn_radius = self.min_turn_radius if turn_radius is None else float(turn_radius)
-        default = guidance_params(self.spec, self.speed, l1_damping)
+        default = guidance_params(self.spec, self.speed, l1_damping, self.wind)
         self.params = replace(
             default,
             period=default.period if l1_period is None else l1_period,
@@ -166,7 +186,7 @@ class JSBSimVehicle:
         self.guidance = L1Guidance(self.params)
         self._path_guidance = None  # the path guidance while hold() flies another
         self.altitude_command = self.altitude
-        self.speed_command = self.speed
+        self._speed_command = self.speed
         self.record = record
         self.log: list[tuple[float, ...]] = []
         self._bind_nodes()
@@ -227,6 +247,25 @@ class JSBSimVehicle:
         x2, y2, _ = self.geo.to_local(self.geo.lat, math.degrees(lon0 + d))
         self._lat0, self._lon0 = lat0, lon0
         self._jac = ((x1 - x0) / d, (x2 - x0) / d, (y1 - y0) / d, (y2 - y0) / d)
+
+    @property
+    def speed_command(self) -> float:
+        """The airspeed (m/s) the autopilot holds; the trim speed until set. Setting another
+        one schedules the autopilot's gains (:mod:`aircraft.schedule`, designed at the
+        first such command) between designs over the cruise range; the autopilot keeps any
+        command within its protected speed band."""
+        return self._speed_command
+
+    @speed_command.setter
+    def speed_command(self, value: float) -> None:
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"speed_command = {value!r} is not allowed; allowed: a finite "
+                             "airspeed in m/s")
+        if v != self.speed and self.autopilot.schedule is None:
+            self.autopilot.use_schedule(scheduled_autopilot(self.model, self.speed,
+                                                            self.altitude))
+        self._speed_command = v
 
     # ------------------------------------------------------------------ Vehicle protocol
 
@@ -302,7 +341,7 @@ class JSBSimVehicle:
         ap_step = self.autopilot.step
         command = self.guidance.command
         has_path, record = self._has_path, self.record
-        h_c, v_c = self.altitude_command, self.speed_command
+        h_c, v_c = self.altitude_command, self._speed_command
         alpha_max = n["alpha_max"].get_double_value()
         bank_fault = self.spec.bank_limit + BANK_MARGIN
         n_max = self.spec.limit_load_factor

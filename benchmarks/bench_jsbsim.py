@@ -6,8 +6,10 @@ For each model: trim at cruise, then alternately (so that machine load hits both
   raw:  ``fdm.run()`` for SIM_SECONDS at 120 Hz, controls fixed at the trim;
   loop: ``JSBSimVehicle.advance(SIM_SECONDS)`` on a square waypoint pattern (guidance,
         autopilot, property reads/writes, fault checks every step, no recording);
+  scheduled: the same loop commanded to the top of the cruise range, its gains scheduled
+        (aircraft/schedule.py) while it accelerates;
 REPEATS times each; the table gives medians. Trim and design are outside the timing.
-Targets: loop >= 250x real time and >= 35 % of raw stepping speed.
+Targets: loop and scheduled >= 250x real time and >= 35 % of raw stepping speed.
 """
 
 from __future__ import annotations
@@ -40,31 +42,36 @@ def main() -> int:
 
     steps = int(SIM_SECONDS * RATE_HZ)
     ok = True
-    print(f"{'model':<13} {'raw x RT':>9} {'loop x RT':>10} {'loop/raw':>9} {'us/step raw':>12} "
-          f"{'us/step loop':>13}  (medians of {REPEATS}, {SIM_SECONDS:g} s at {RATE_HZ:g} Hz)")
+    print(f"{'model':<13} {'raw x RT':>9} {'loop x RT':>10} {'loop/raw':>9} {'sched x RT':>11} "
+          f"{'sched/raw':>10} {'us/step raw':>12} {'us/step loop':>13}  (medians of {REPEATS}, "
+          f"{SIM_SECONDS:g} s at {RATE_HZ:g} Hz)")
     for name, alt in MODELS:
         spec = get_spec(name)
         v = JSBSimVehicle(name, spec.cruise_speed, alt)
+        sv = JSBSimVehicle(name, spec.cruise_speed, alt)
+        sv.speed_command = spec.cruise_speed_max  # designs the schedule, outside the timing
         side = 10.0 * v.min_turn_radius
         square = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0]], dtype=float)
-        raw_t, loop_t = [], []
+        raw_t, loop_t, sched_t = [], [], []
         for _ in range(REPEATS):
             # raw: the vehicle's own executive, trimmed, controls left at the trim
             trim_fdm(v.fdm, spec, v.speed, v.altitude)
             raw_t.append(_raw_seconds(v.fdm, steps))
-            v.reset(0.0, 0.0, 0.0)
-            v.follow(WaypointPath(square, v.speed))
-            t0 = time.process_time()
-            v.advance(SIM_SECONDS)
-            loop_t.append(time.process_time() - t0)
-        raw, loop = statistics.median(raw_t), statistics.median(loop_t)
-        rt_raw, rt_loop = SIM_SECONDS / raw, SIM_SECONDS / loop
-        share = raw / loop
-        good = rt_loop >= TARGET_RT and share >= TARGET_SHARE
+            for vehicle, times in ((v, loop_t), (sv, sched_t)):
+                vehicle.reset(0.0, 0.0, 0.0)
+                vehicle.follow(WaypointPath(square, vehicle.speed))
+                t0 = time.process_time()
+                vehicle.advance(SIM_SECONDS)
+                times.append(time.process_time() - t0)
+        raw, loop, sched = (statistics.median(t) for t in (raw_t, loop_t, sched_t))
+        rt_raw, rt_loop, rt_sched = SIM_SECONDS / raw, SIM_SECONDS / loop, SIM_SECONDS / sched
+        good = min(rt_loop, rt_sched) >= TARGET_RT and raw / max(loop, sched) >= TARGET_SHARE
         ok &= good
-        print(f"{name:<13} {rt_raw:9.0f} {rt_loop:10.0f} {100 * share:8.0f}% {1e6 * raw / steps:12.1f} "
+        print(f"{name:<13} {rt_raw:9.0f} {rt_loop:10.0f} {100 * raw / loop:8.0f}% "
+              f"{rt_sched:11.0f} {100 * raw / sched:9.0f}% {1e6 * raw / steps:12.1f} "
               f"{1e6 * loop / steps:13.1f}  {'ok' if good else 'BELOW TARGET'}")
-    print(f"targets: loop >= {TARGET_RT:g}x real time and >= {100 * TARGET_SHARE:g} % of raw speed")
+    print(f"targets: loop and scheduled >= {TARGET_RT:g}x real time and >= "
+          f"{100 * TARGET_SHARE:g} % of raw speed")
     return 0 if ok else 1
 
 

@@ -122,6 +122,8 @@ class DubinsVehicle:
                 else loiter_radius
             ),
             loiter_direction=loiter_direction,
+            airspeed=self.speed,
+            wind=self.wind,
         )
         self.guidance = L1Guidance(self.params)
         self._recorder = TrackRecorder(track_capacity) if record_track else None

@@ -45,6 +45,10 @@ class L1Params:
     ``lateral_accel_limit`` (m/s^2, or None) bound the demand; ``acceptance_radius`` (m)
     is the waypoint radius of the switching rule; the vehicle orbits the last waypoint at
     ``loiter_radius`` (m), counter-clockwise if ``loiter_direction`` is +1, clockwise if -1.
+    With a steady ``wind`` (m/s, east, north) and the vehicle's ``airspeed`` (m/s), the
+    acceptance radius is a turn's radius over the ground: ``acceptance_radius`` (the one in
+    still air) times (V_g / V)^2, V_g the largest ground speed over the courses the turn at
+    that waypoint sweeps (:func:`turn_ground_speed`; D78).
     """
 
     period: float = 17.0
@@ -55,8 +59,16 @@ class L1Params:
     loiter_radius: float = 60.0
     loiter_direction: int = 1
     gravity: float = STANDARD_GRAVITY
+    airspeed: float | None = None
+    wind: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
+        if self.wind != (0.0, 0.0):
+            _positive("airspeed (with a wind)", self.airspeed, "m/s")
+            w = math.hypot(*self.wind)
+            if not (math.isfinite(w) and w < self.airspeed):
+                raise ValueError(f"wind = {self.wind!r} ({w:.3g} m/s) is not allowed; allowed: "
+                                 f"a wind slower than the airspeed {self.airspeed:g} m/s")
         _positive("period", self.period, "s")
         _positive("damping", self.damping, "(damping ratio)")
         _positive("loiter_radius", self.loiter_radius, "m")
@@ -97,6 +109,31 @@ class L1Params:
     def l1_distance(self, speed: float) -> float:
         """L1 = damping * period * speed / pi (m)."""
         return self.damping * self.period * speed / math.pi
+
+
+def ground_speed(course: float, airspeed: float, wind: tuple[float, float]) -> float:
+    """Ground speed (m/s) of a vehicle at ``airspeed`` whose ground track goes along
+    ``course`` (rad) in the steady ``wind``: W.u + sqrt(V^2 - (W x u)^2)."""
+    ux, uy = math.cos(course), math.sin(course)
+    along, across = wind[0] * ux + wind[1] * uy, ux * wind[1] - uy * wind[0]
+    return along + math.sqrt(max(airspeed * airspeed - across * across, 0.0))
+
+
+def turn_ground_speed(course_in: float, course_out: float, airspeed: float,
+                      wind: tuple[float, float]) -> float:
+    """The largest ground speed over the courses a turn from ``course_in`` to
+    ``course_out`` sweeps the shorter way round: V + W if the downwind course is among
+    them, else that of the end nearer downwind (ground speed falls monotonically with the
+    angle from downwind)."""
+    w = math.hypot(*wind)
+    if w == 0.0:
+        return float(airspeed)
+    downwind = math.atan2(wind[1], wind[0])
+    turn = wrap_to_pi(course_out - course_in)
+    off = wrap_to_pi(downwind - course_in)
+    if (0.0 <= off <= turn) or (turn <= off <= 0.0):
+        return airspeed + w
+    return max(ground_speed(course_in, airspeed, wind), ground_speed(course_out, airspeed, wind))
 
 
 def legs_from(here: np.ndarray, points: np.ndarray, params: L1Params, speed: float
@@ -156,7 +193,8 @@ class L1Guidance:
         self._l1_per_speed = prm.damping * prm.period / math.pi
         self._limit = prm.accel_limit
         self._gravity = prm.gravity
-        self._legs: list[tuple[float, float, float, float, float, float, float]] = []
+        # (ax, ay, bx, by, ux, uy, length, acceptance radius at its end)
+        self._legs: list[tuple[float, float, float, float, float, float, float, float]] = []
         self._points = np.zeros((0, 2))
         self._leg = 0
         self._last_eta = 0.0
@@ -189,10 +227,19 @@ class L1Guidance:
                 keep.append(i)
         pts = pts[keep]
         pts.setflags(write=False)
+        prm = self.params
         legs = []
         for (ax, ay), (bx, by) in zip(pts[:-1].tolist(), pts[1:].tolist(), strict=True):
             length = math.hypot(bx - ax, by - ay)
-            legs.append((ax, ay, bx, by, (bx - ax) / length, (by - ay) / length, length))
+            legs.append((ax, ay, bx, by, (bx - ax) / length, (by - ay) / length, length,
+                         prm.acceptance_radius))
+        if prm.wind != (0.0, 0.0) and prm.acceptance_radius > 0.0:
+            # the turn at the end of leg i is onto leg i + 1 (after the last: along it)
+            courses = [math.atan2(leg[5], leg[4]) for leg in legs]
+            for i, c in enumerate(courses):
+                nxt = courses[i + 1] if i + 1 < len(courses) else c
+                vg = turn_ground_speed(c, nxt, prm.airspeed, prm.wind)
+                legs[i] = (*legs[i][:7], prm.acceptance_radius * (vg / prm.airspeed) ** 2)
         self._points = pts
         self._legs = legs
         self._leg = 0
@@ -219,7 +266,7 @@ class L1Guidance:
             )
             along, to_wp, leg = 0.0, math.hypot(px - cx, py - cy), len(self._legs)
         else:
-            ax, ay, bx, by, ux, uy, _length = self._legs[self._leg]
+            ax, ay, bx, by, ux, uy, _length, _accept = self._legs[self._leg]
             eta, xtrack, along = _track_eta(px, py, vx, vy, ax, ay, ux, uy, l1)
             eta = self._decide(eta)
             accel = self._gain * speed * speed / l1 * math.sin(_clamp_quarter(eta))
@@ -242,10 +289,10 @@ class L1Guidance:
         return self._leg_done(float(position[0]), float(position[1]))
 
     def _leg_done(self, px: float, py: float) -> bool:
-        ax, ay, bx, by, ux, uy, length = self._legs[self._leg]
+        ax, ay, bx, by, ux, uy, length, accept = self._legs[self._leg]
         if (px - ax) * ux + (py - ay) * uy >= length:  # past the finish line
             return True
-        return math.hypot(bx - px, by - py) <= self.params.acceptance_radius
+        return math.hypot(bx - px, by - py) <= accept
 
     def _advance_waypoints(self, px: float, py: float) -> None:
         while self._leg < len(self._legs) and self._leg_done(px, py):

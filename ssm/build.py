@@ -6,11 +6,12 @@ thesis's kinematic one live in ``flight`` (Dubins, JSBSim) and ``mission`` (MAVL
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from ssm.scenario import Scenario
 from ssm.validation import ConfigError
-from ssm.vehicle import KinematicVehicle, Vehicle
+from ssm.vehicle import KinematicVehicle, Vehicle, ground_turn_radius
 
 AVAILABLE_VEHICLES = ("kinematic", "dubins", "jsbsim", "mavlink")
 
@@ -152,8 +153,6 @@ def fly_vehicle(
     aircraft, else 0.3 s; 0: it banks at once) limited to 60 deg/s. The report says where
     each number came from.
     """
-    import math
-
     from flight.guidance import STANDARD_GRAVITY
     from flight.refly import FlyVehicle
 
@@ -316,16 +315,22 @@ def check_vehicles(scenario: Scenario) -> None:
 
 
 def turn_limit_of(scenario: Scenario) -> tuple[float, str] | None:
-    """The agents' minimum turning radius and where it comes from (None: no limit known)."""
+    """The agents' minimum turning radius over the ground and where it comes from (None: no
+    limit known); in a steady wind the widest over the ground (ground_turn_radius)."""
     a = scenario.agents
     if a.vehicle_kind == "dubins":
-        return a.turn_radius, "agents.turn_radius"
-    if a.vehicle_kind == "jsbsim":
+        r, where = a.turn_radius, "agents.turn_radius"
+    elif a.vehicle_kind == "jsbsim":
         from aircraft.models import get_spec
 
         spec = get_spec(a.vehicle_arg)
-        return spec.turn_radius(a.speed), f"{a.vehicle} at its bank limit (level-turn formula)"
-    return None
+        r, where = spec.turn_radius(a.speed), f"{a.vehicle} at its bank limit (level-turn formula)"
+    else:
+        return None
+    ground = ground_turn_radius(r, a.speed, a.wind)
+    if ground != r:
+        where += f", {ground / r:.2f} times as wide downwind in the {math.hypot(*a.wind):g} m/s wind"
+    return ground, where
 
 
 def path_radius_of(scenario: Scenario) -> float:
@@ -344,8 +349,6 @@ def flyability_warnings(scenario: Scenario) -> list[str]:
     (the agile path model plans for a vehicle that turns on the spot, thesis section 3.2.1;
     the vehicle path model plans for the flight it will make, but no plan fits a turning
     circle into an arena smaller than it)."""
-    import math
-
     from flight.guidance import STANDARD_GRAVITY
 
     found = turn_limit_of(scenario)

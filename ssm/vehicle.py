@@ -134,6 +134,15 @@ def vehicle_label(vehicles: Sequence[Vehicle]) -> str | list[str]:
     return labels[0] if len(set(labels)) == 1 else labels
 
 
+def ground_turn_radius(air_radius: float, airspeed: float, wind: tuple[float, float]) -> float:
+    """The widest radius over the ground (m) of the tightest turn of a vehicle whose turn
+    through the air has radius ``air_radius`` at ``airspeed``, in the steady ``wind`` (m/s,
+    east, north): air_radius (1 + W / V)^2, flown downwind, where the ground speed is
+    highest (D78). A path with no tighter curve can be flown on every course."""
+    w = math.hypot(*wind)
+    return air_radius * (1.0 + w / airspeed) ** 2 if w else air_radius
+
+
 def turn_radius_of(vehicle: Vehicle) -> float:
     """A vehicle's minimum turning radius (m; 0 if it turns on the spot or does not say)."""
     return float(getattr(vehicle, "turn_radius", 0.0))

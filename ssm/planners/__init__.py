@@ -17,6 +17,7 @@ from ssm.planners.base import KnownTarget, Plan, Planner, PlanningState
 from ssm.planners.greedy import GreedyPlanner
 from ssm.planners.lawnmower import LawnmowerPlanner
 from ssm.validation import ConfigError, Field, boolean, choice, describe, integer, number
+from ssm.vehicle import ground_turn_radius
 
 __all__ = [
     "PLANNERS",
@@ -111,15 +112,17 @@ def planning_turn_radius(scenario, vehicle_turn: Callable[[], float]) -> float:
     Dubins vehicle's agents.turn_radius, a JSBSim aircraft's measured steady turn at
     agents.speed, the same source as ``ssm fly``). A vehicle that turns on the spot, or an
     autopilot over MAVLink, plans agile. Planning wider turns, to leave the guidance room,
-    measured worse (D63). ``vehicle_turn()`` gives the vehicle's radius, asked only when
-    the planners plan at it."""
+    measured worse (D63). In a steady agents.wind it is that turn's widest radius over the
+    ground (:func:`ssm.vehicle.ground_turn_radius`, D78): a plan is a ground track.
+    ``vehicle_turn()`` gives the vehicle's radius, asked only when the planners plan at it."""
     p = scenario.planner
     if p.path_model != "vehicle":
         return 0.0
     if p.path_radius is not None:
         return float(p.path_radius)
-    if scenario.agents.vehicle_kind in ("dubins", "jsbsim"):
-        return float(vehicle_turn())
+    a = scenario.agents
+    if a.vehicle_kind in ("dubins", "jsbsim"):
+        return ground_turn_radius(float(vehicle_turn()), a.speed, a.wind)
     return 0.0
 
 

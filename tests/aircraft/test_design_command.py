@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 from pathlib import Path
 
@@ -29,6 +30,16 @@ def test_design_reports_modes_margins_and_writes_json(tmp_path: Path, capsys: py
     doc = json.loads(out.read_text())
     assert doc["trim"]["airspeed"] == pytest.approx(18.0, abs=0.01)
     assert all(m["gm_db"] >= 6 and m["pm_deg"] >= 45 for m in doc["margins"].values())
+    # the gain schedule: designs over the cruise range 14-22 m/s and the trim's, each
+    # checked, and every speed half-way between two checked on its own linearisation
+    sched = doc["schedule"]
+    designed = [c["speed"] for c in sched if c["designed"]]
+    assert designed == pytest.approx([14.0, 16.6667, 18.0, 19.3333, 22.0], abs=1e-4)
+    between = [c["speed"] for c in sched if not c["designed"]]
+    assert between == pytest.approx([(a + b) / 2 for a, b in itertools.pairwise(designed)])
+    assert all(c["stable"] and c["short"] == [] for c in sched)
+    assert "gain schedule: designed at 14, 16.67, 18, 19.33, 22 m/s" in text
+    assert text.count(" m/s between  margins met") == 4
 
 
 def test_design_bad_inputs_are_config_errors() -> None:

@@ -3,7 +3,6 @@ pattern for each model, the frames, and faults reported as VehicleFault."""
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import replace
 
@@ -15,6 +14,7 @@ from aircraft.models import get_spec
 from aircraft.trim import TrimError
 from flight.guidance import L1Guidance
 from ssm.vehicle import Vehicle, VehicleFault, WaypointPath
+from tests.flight._polyline import distance_to_polyline
 
 ALT = {"aerosonde": 100.0, "skywalker_x8": 100.0, "c172p": 1000.0}
 # Stated closed-loop requirements (docs/aircraft.md), per aircraft: 90-degree course step
@@ -99,15 +99,6 @@ def test_altitude_step_20_m(vehicle: JSBSimVehicle) -> None:
     assert np.abs(a[:, 4] / vehicle.speed - 1.0).max() <= 0.05
 
 
-def _distance_to_polyline(x: np.ndarray, y: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    d = []
-    for a, b in itertools.pairwise(pts):
-        ab = b - a
-        t = np.clip(((x - a[0]) * ab[0] + (y - a[1]) * ab[1]) / ab.dot(ab), 0.0, 1.0)
-        d.append(np.hypot(x - a[0] - t * ab[0], y - a[1] - t * ab[1]))
-    return np.min(d, axis=0)
-
-
 def test_square_pattern_cross_track(vehicle: JSBSimVehicle) -> None:
     r = vehicle.min_turn_radius
     side = 10.0 * r
@@ -118,7 +109,7 @@ def test_square_pattern_cross_track(vehicle: JSBSimVehicle) -> None:
     a = vehicle.log_array()
     t, x, y = a[:, 0], a[:, 1], a[:, 2]
     closed = sq[:5]
-    d = _distance_to_polyline(x, y, closed)
+    d = distance_to_polyline(x, y, closed)
     # stated bound: RMS cross-track over the whole pattern, corners included (no turn
     # tighter than r_min can stay on a square), below 0.25 r_min; the same over the
     # middle half of each side (where the corner's overshoot is being taken out) 0.2 r_min
@@ -161,8 +152,9 @@ def test_faults_stall_ground_bank_nan() -> None:
     # elevator flies the speed, so the climb waits for the thrust and nothing stalls
     v.reset(0.0, 0.0, 0.0)
     gains = v.autopilot.g
-    v.autopilot.g = replace(gains, theta_limit=math.radians(40))
     v.speed_command = 5.0
+    v.autopilot.use_schedule(None)  # fly the changed gains below, not the schedule's
+    v.autopilot.g = replace(gains, theta_limit=math.radians(40))
     v.altitude_command = v.altitude + 200.0
     v.record = True
     v.advance(120.0)

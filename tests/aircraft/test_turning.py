@@ -108,8 +108,9 @@ def test_on_a_crosswind_leg_both_crab_by_asin_w_over_v(square_plan):
     # 18.7 deg left of the track, into the wind
     from ssm.vehicle import WaypointPath
 
-    for v in (jv, dv):
-        v.follow(WaypointPath(np.array([[700.0, 100.0], [700.0, 100.0 + 6000.0]]), 25.0))
+    for v in (jv, dv):  # due north from where each one is (a slanted leg would add its angle)
+        x, y = v.state.x, v.state.y
+        v.follow(WaypointPath(np.array([[x, y], [x, y + 6000.0]]), 25.0))
         v.advance(120.0)
     crab = math.degrees(math.asin(8.0 / 25.0))
     course_j = math.degrees(jv.state.heading)

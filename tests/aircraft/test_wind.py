@@ -11,6 +11,7 @@ import pytest
 from aircraft.jsbsim_vehicle import JSBSimVehicle
 from ssm.cli import main
 from ssm.vehicle import WaypointPath
+from tests.flight._polyline import distance_to_polyline
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -137,3 +138,40 @@ def test_a_wind_stronger_than_0_6_v_is_refused_before_anything_runs(tmp_path, ca
     assert not (tmp_path / "run").exists()
     with pytest.raises(ValueError, match=r"wind = \[16.0, 0.0\] \(16 m/s\) is too strong"):
         JSBSimVehicle("aerosonde", 25.0, wind=(16.0, 0.0))
+
+
+def _square_rms(model: str, speed: float, wind, ground_acceptance: bool) -> float:
+    """RMS distance (in r_min) to a square of side 10 r_min flown 1.3 times round."""
+    from dataclasses import replace
+
+    from flight.guidance import L1Guidance
+
+    v = JSBSimVehicle(model, speed, 100.0, wind=wind, record=True)
+    if not ground_acceptance:  # the still-air acceptance radius r_min at every corner
+        v.params = replace(v.params, wind=(0.0, 0.0))
+        v.guidance = L1Guidance(v.params)
+    r = v.min_turn_radius
+    side = 10.0 * r
+    sq = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0], [side, 0],
+                   [side, side]], dtype=float)
+    v.reset(0.0, 0.0, 0.0)
+    v.follow(WaypointPath(sq, speed))
+    v.advance(1.3 * 4 * side / speed)
+    a = v.log_array()
+    d = distance_to_polyline(a[:, 1], a[:, 2], sq[:5])
+    return float(np.sqrt(np.mean(d**2))) / r
+
+
+@pytest.mark.parametrize("model, speed", [("aerosonde", 25.0), ("skywalker_x8", 18.0)])
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0, 135.0])
+def test_in_0_4_v_wind_the_square_is_flown_within_0_2_r_min(model, speed, direction_deg):
+    """Each corner's acceptance radius is its turn's over the ground (D78): in a 0.4 V wind
+    the square's RMS cross-track stays within the still-air target 0.2 r_min (measured
+    0.15-0.17; with the still-air acceptance r_min at every corner 0.27-0.32)."""
+    w = 0.4 * speed
+    d = math.radians(direction_deg)
+    assert _square_rms(model, speed, (w * math.cos(d), w * math.sin(d)), True) <= 0.2
+
+
+def test_the_still_air_acceptance_flies_the_windy_square_wide():
+    assert _square_rms("aerosonde", 25.0, (10.0, 0.0), False) > 0.25

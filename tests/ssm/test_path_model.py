@@ -159,6 +159,28 @@ def test_the_planning_radius_comes_from_the_vehicle():
     assert planning_turn_radius(kinematic) == 0.0
 
 
+def test_in_wind_the_planners_plan_the_turn_s_widest_radius_over_the_ground():
+    """A plan is a ground track: in a steady wind W the vehicle's tightest turn is
+    r (1 + W / V)^2 wide downwind (D78), and that is what the planners plan at and what the
+    flyability warnings compare with; a given planner.path_radius is kept as given."""
+    from ssm.build import flyability_warnings, path_radius_of, turn_limit_of
+
+    windy = {"agents.vehicle": "dubins", "agents.turn_radius": 20.0, "agents.speed": 10.0,
+             "agents.wind": [3.0, 4.0], "planner.name": "fsoa"}
+    s = load_scenario(CASE, windy)
+    assert path_radius_of(s) == pytest.approx(20.0 * 1.5**2)
+    r, where = turn_limit_of(s)
+    assert r == pytest.approx(45.0)
+    assert "2.25 times as wide downwind in the 5 m/s wind" in where
+    assert path_radius_of(load_scenario(CASE, {**windy, "planner.path_radius": 20})) == 20.0
+    # a 6 m/s wind widens the 40 m circle to 102 m: no longer inside the 100 m arena
+    assert not any("across" in w for w in flyability_warnings(s))
+    strong = load_scenario(CASE, {**windy, "agents.wind": [6.0, 0.0]})
+    assert any("turning circle (102 m across" in w for w in flyability_warnings(strong))
+    calm = load_scenario(CASE, {**windy, "agents.wind": [0.0, 0.0]})
+    assert path_radius_of(calm) == 20.0 and turn_limit_of(calm)[0] == 20.0
+
+
 @pytest.mark.parametrize("r_c", [10.0, 20.0, 40.0])
 def test_the_predicted_flight_is_what_the_dubins_vehicle_flies(r_c):
     """The planning model's replica of the vehicle's guidance (what the kernels value) and
