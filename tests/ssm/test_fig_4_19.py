@@ -121,7 +121,7 @@ def test_reacting_to_a_loss_adds_little_to_a_back_and_forth_route(cells):
     state = two_known_targets(cells)
     hold, _ = route_values(state, [0])
     f, r = route_values(state, [0, 1])  # complemented: 0, 1, 0, 1, ...
-    assert 0.005 < r - f < 0.03, (f, r)  # measured 0.015-0.020; the thesis needs >= 0.22
+    assert 0.005 < r - f < 0.03, (f, r)  # measured 0.012-0.019; the thesis needs >= 0.22
     # with the known targets' part <= 1 each and a lost target worth 0 under both policies,
     # the gain is at most 2 - r: the thesis's 1.92 would need FSOA's value of its route >= 1.84
     assert f >= 2 * r - 2

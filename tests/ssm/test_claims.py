@@ -1,0 +1,78 @@
+"""docs/claims.md, the thesis's claims C1-C12 (issue 49's must-show): the table is whole and
+its headline numbers are what the committed stores give today (recomputed here with
+examples/studies/claims_numbers.py's own functions, so the page cannot drift from them)."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+import ssm
+
+ROOT = Path(__file__).resolve().parents[2]
+PAGE = ROOT / "docs" / "claims.md"
+STATUSES = ("reproduced", "partly", "not reproduced", "not yet tested")
+
+
+def _study():
+    path = ROOT / "examples" / "studies" / "claims_numbers.py"
+    spec = importlib.util.spec_from_file_location("claims_numbers", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def page() -> str:
+    return PAGE.read_text().replace("\u2212", "-")  # the page's minus signs as ASCII
+
+
+def _rows(page: str) -> dict[str, str]:
+    return {m.group(1): m.group(2) for m in re.finditer(r"^\| (C\d+) \|(.*)\|$", page, re.M)}
+
+
+def test_the_table_has_every_claim_once_with_a_status_and_the_totals_add_up(page):
+    rows = _rows(page)
+    assert list(rows) == [f"C{i}" for i in range(1, 13)]
+    status = {}
+    for cid, row in rows.items():
+        found = re.findall(r"\*\*(" + "|".join(STATUSES) + r")\*\*", row.split("|")[-1])
+        assert len(found) == 1, (cid, row[-120:])
+        status[cid] = found[0]
+    totals = re.search(r"^Totals: (.*)$", page, re.M).group(1)
+    for s in STATUSES:
+        ids = [c for c, v in status.items() if v == s]
+        if ids:
+            assert re.search(rf"{len(ids)} {s} \(", totals), (s, ids, totals)
+    # every claim has its own section with the evidence and how to reproduce it
+    for cid in rows:
+        assert re.search(rf"^### {cid}: ", page, re.M), cid
+
+
+def test_the_headline_numbers_are_the_stores(page):
+    st = _study()
+    results = ROOT / "docs" / "results"
+    d = ssm.load_results(results / "fig4_18.sqlite")
+    j = st.paired(d, "reactive", "fsoa", "average_reward", st.C4)
+    pooled = st.fmt(j["diff"]).split(" (n")[0]
+    assert pooled == "+0.051 [+0.038, +0.063]"
+    assert f"reactive - FSOA {pooled}" in page
+    up, _down, _ge, n = st.cells_summary(j, st.C4)
+    assert (up, n) == (9, 24) and "9, 6 and 9 of 24" in page
+    g = ssm.load_results(results / "fig4_22.sqlite")
+    j = st.paired(g, "reactive", "fsoa", "average_reward", ["targets.p_stay", "targets.count"])
+    assert f"reactive - FSOA {st.fmt(j['diff']).split(' (n')[0]}" in page
+    e = ssm.load_results(results / "fig5_8.sqlite")
+    j = st.paired(e, "dynamic", "fixed_pattern", "average_uncertainty",
+                  ["targets.speed", "targets.count"])
+    below = sum(ci[2] < 0 for ci in j.groupby(level=["targets.speed", "targets.count"])["diff"]
+                .apply(st.ci))
+    assert below == 16 and "16 of 16 feasible cells" in page
+    c = ssm.load_results(results / "fig6_5.sqlite")
+    j = st.paired(c, "cooperative", "noncooperative", "average_reward", st.R)
+    up, _down, _ge, n = st.cells_summary(j, st.R)
+    assert f"{up}/{n} cells" in page and (up, n) == (27, 27)
+    assert f"pooled {st.fmt(j['diff']).split(' (n')[0]}" in page
