@@ -448,6 +448,12 @@ class JSBSimVehicle:
         return self._n["h"].get_double_value() * FT
 
     @property
+    def height_m(self) -> float:
+        """Height above the arena (m), under the name ``ssm serve`` reports (it flies at
+        :attr:`altitude_command`, not at a served mission's altitudes)."""
+        return self.height
+
+    @property
     def airspeed(self) -> float:
         """True airspeed (m/s)."""
         return self._n["vt"].get_double_value() * FT

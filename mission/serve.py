@@ -30,7 +30,12 @@ and MAVProxy's ``wp load`` send); ``home_item=False`` flies every item (PX4 and 
 AUTO the aircraft flies the NAV_WAYPOINTs from the current item on as one path, so guidance
 turns onto the next leg smoothly; a NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH or NAV_LAND ends the
 path (the last two at home; our aircraft orbit there rather than land); NAV_TAKEOFF counts as
-reached at once (the Dubins vehicle flies at one height) and DO_* items are skipped.
+reached at once (the Dubins vehicle flies at one height). DO_CHANGE_SPEED runs as ArduPlane
+4.1 runs it (``Plane::do_change_speed``): when the NAV item before it starts, or at once as a
+COMMAND_LONG/INT in AUTO or GUIDED (FAILED in other modes); speed type 0 with a speed > 0
+sets the airspeed a vehicle with a ``speed_command`` holds (a JSBSim aircraft: its gains are
+scheduled, aircraft/schedule.py), other types and the Dubins vehicle's fixed speed change
+nothing. Other DO_* items are skipped.
 
 **Vehicles.** ``--vehicle KIND[:ARG]`` (``dubins`` or ``jsbsim:MODEL``) is built by the
 composition root, :func:`ssm.build.serve_vehicle` (as ``ssm run``'s vehicles are), which
@@ -57,6 +62,7 @@ from flight.geo import AltitudeFrame, GeoReference
 from mission.firmware import Firmware, reposition_problem
 from mission.items import (
     GLOBAL_FRAMES,
+    MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
@@ -195,6 +201,7 @@ class ServedAircraft:
         self._route_items: list[list[int]] = []
         self._route_heights: list[float] = []
         self._route_reached = 0
+        self._route_dos: dict[int, list[int]] = {}  # point index -> DO items run when it starts
         self._next_slow = 0.0
         self.fault: str | None = None
         self.counts = {"messages": 0, "commands": 0, "reached": 0}
@@ -464,6 +471,12 @@ class ServedAircraft:
             return ok
         if cmd == CMD_REPOSITION:
             return self._on_reposition(msg, is_int)
+        if cmd == CMD_DO_CHANGE_SPEED:
+            # ArduPlane's GCS_MAVLINK_Plane: only in AUTO and GUIDED, else MAV_RESULT_FAILED
+            if self.mode not in (MODE_AUTO, MODE_GUIDED):
+                return mavlink2.MAV_RESULT_FAILED
+            self._change_speed(p[0], p[1])
+            return ok
         if cmd in (CMD_SET_MESSAGE_INTERVAL,):
             return ok  # streams go out at fixed rates; accepted so that clients do not retry
         if cmd in (CMD_REQUEST_CAPABILITIES, CMD_REQUEST_MESSAGE):
@@ -605,10 +618,14 @@ class ServedAircraft:
         st = self.vehicle.state
         last = (st.x, st.y)
         instantly: list[int] = []
+        dos: dict[int, list[int]] = {}
         while seq < len(items):
             it = items[seq]
             cmd = it.command
-            if cmd == MAV_CMD_NAV_TAKEOFF:
+            if cmd == MAV_CMD_DO_CHANGE_SPEED:
+                # AP_Mission runs a DO item once the NAV item before it has started
+                dos.setdefault(max(len(route) - 1, 0), []).append(seq)
+            elif cmd == MAV_CMD_NAV_TAKEOFF:
                 if route:
                     break  # a second take-off: the path so far ends here
                 h = self._height_of(it.z, it.frame)
@@ -644,6 +661,8 @@ class ServedAircraft:
         self._route_items = route
         self._route_heights = heights
         self._route_reached = 0
+        self._route_dos = dos
+        self._run_dos(0)
         if points:
             self._follow(points)
             self.missions.current = route[0][0]
@@ -676,11 +695,24 @@ class ServedAircraft:
             for seq in route[self._route_reached]:
                 self._reached(seq)
             self._route_reached += 1
+            self._run_dos(self._route_reached)
         k = min(self._route_reached, len(route) - 1)
         # the next point's first item; after the last one, the last item stays current
         self.missions.current = route[k][0] if self._route_reached < len(route) else route[k][-1]
         self.height = self._route_heights[k]
         self.missions.broadcast_current()
+
+    def _run_dos(self, point: int) -> None:
+        """Run the DO items that start with the route's point ``point``."""
+        for seq in self._route_dos.pop(point, []):
+            it = self.missions.mission[seq]
+            self._change_speed(it.param1, it.param2)
+
+    def _change_speed(self, speed_type: float, speed: float) -> None:
+        """Plane::do_change_speed: type 0 (airspeed) with a speed > 0 sets the airspeed held."""
+        if speed_type == 0 and math.isfinite(speed) and speed > 0.0 and hasattr(
+                self.vehicle, "speed_command"):
+            self.vehicle.speed_command = float(speed)
 
     def _route_points(self) -> list[tuple[float, float]]:
         pts = []

@@ -205,11 +205,57 @@ def test_serve_flies_an_uploaded_mission_in_auto(client):
         assert hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
         assert hb.type == mavlink2.MAV_TYPE_FIXED_WING
         # reached while the mode switched: takeoff (1) and the first waypoint (3, where it
-        # stood); then 4, 5 and the final loiter 6 (over 5). DO_CHANGE_SPEED (2) is skipped.
+        # stood); then 4, 5 and the final loiter 6 (over 5). DO_CHANGE_SPEED (2) is no NAV item.
         assert reached == [4, 5, 6], reached
         x, y, _ = GEO.to_local(pos.lat / 1e7, pos.lon / 1e7)
         assert math.hypot(x - 200.0, y - 200.0) < 150.0  # orbiting the last waypoint
         assert abs(pos.relative_alt / 1000.0 - 80.0) < 1e-3
+    finally:
+        stop_process(serve)
+
+
+def _airspeed_after(client, seconds: float) -> float:
+    """The last VFR_HUD airspeed ``ssm serve`` sends within ``seconds`` of wall time."""
+    airspeed, end = None, time.monotonic() + seconds
+    while time.monotonic() < end:
+        msg = client.link.recv(0.2)
+        if msg is not None and msg.get_type() == "VFR_HUD":
+            airspeed = msg.airspeed
+    assert airspeed is not None
+    return airspeed
+
+
+def test_serve_runs_do_change_speed_as_arduplane_on_a_jsbsim_aircraft(client):
+    """Plane::do_change_speed (ArduPlane 4.1): a mission's DO_CHANGE_SPEED (type 0) sets the
+    airspeed once the NAV item before it starts, and the JSBSim aircraft holds it on its
+    scheduled gains; as a command it is FAILED outside AUTO and GUIDED, ACCEPTED in them."""
+    serve = _serve_for(client.link.local_address[1], "--vehicle", "jsbsim:aerosonde",
+                       "--speed", "25", "--speedup", "20", "--start", "0,0,0", duration=90.0)
+    try:
+        pts = np.array([[0.0, 0.0], [3000.0, 0.0], [3000.0, 3000.0]])
+        m = build_mission(WaypointPath(pts, 30.0), GEO, 80.0, MissionOptions())
+        assert m.items[2].command == 178 and m.items[2].param2 == 30.0
+        client.upload(m)
+        v = client.connect()
+        mav = client.link.mav
+
+        def command(cmd: int, *params: float) -> int:
+            client.link.send(mav.command_long_encode(v.system, v.component, cmd, 0,
+                                                     *params, *[0.0] * (7 - len(params))))
+            ack = _wait_for_message(client.link, "COMMAND_ACK", 5.0, lambda a: a.command == cmd)
+            assert ack is not None
+            return ack.result
+
+        assert command(178, 0, 22.0) == mavlink2.MAV_RESULT_FAILED  # MANUAL
+        assert command(400, 1) == mavlink2.MAV_RESULT_ACCEPTED  # arm
+        assert command(176, 1, 10) == mavlink2.MAV_RESULT_ACCEPTED  # AUTO
+        assert _airspeed_after(client, 4.0) == pytest.approx(30.0, abs=0.5)  # 80 s flown
+        assert command(178, 0, 23.0) == mavlink2.MAV_RESULT_ACCEPTED
+        assert _airspeed_after(client, 4.0) == pytest.approx(23.0, abs=0.5)
+        # the height reported is the one it flies (its start height, 100 m), not the
+        # mission's 80 m, which the served JSBSim aircraft does not fly
+        pos = _wait_for_message(client.link, "GLOBAL_POSITION_INT", 2.0)
+        assert pos is not None and abs(pos.relative_alt / 1000.0 - 100.0) < 3.0
     finally:
         stop_process(serve)
 
