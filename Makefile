@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # the planning kernels, compiled into numba's cache at install (again after an edit of one)
 KERNELS := $(VENV)/.kernels
 KERNEL_SOURCES := ssm/planners/jit.py ssm/planners/warm_up.py ssm/planners/kernels.py \
-	ssm/planners/evasive_kernels.py ssm/planners/curve_kernels.py
+	ssm/planners/evasive_kernels.py ssm/planners/curve_kernels.py ssm/planners/pomcp_kernels.py
 
 .PHONY: demo test bench lint figures clean
 

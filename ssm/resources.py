@@ -59,7 +59,7 @@ _VEHICLE_STEP_S = {"kinematic": 0.0, "dubins": 0.05e-3, "jsbsim": 5e-3, "mavlink
 # a plan's CPU at the planner's default iterations, 50-step plans, 5 targets (and the
 # team of 3 for the team planners), measured on the case studies
 _PLAN_S = {"greedy": 2e-3, "lawnmower": 0.2e-3, "fixed_pattern": 0.2e-3, "fsoa": 1.0e-3,
-           "reactive": 4.3e-3, "hybrid": 66e-3, "dynamic": 33e-3}
+           "reactive": 4.3e-3, "hybrid": 66e-3, "dynamic": 33e-3, "pomcp": 14e-3}
 _GREEDY_CELL_S = 0.25e-6  # the greedy plan's pass, a cell
 _PLAN_TEAM_S = {("cooperative", "random"): 90e-3, ("noncooperative", "random"): 20e-3,
                 ("cooperative", "evasive"): 100e-3, ("noncooperative", "evasive"): 100e-3}
@@ -174,6 +174,8 @@ def _plan_s(s: Scenario) -> float:
         scale *= 0.2 + 0.8 * params["iterations"] / default  # a fixed part per plan
     if params.get("samples"):
         scale *= (params["samples"] / 16.0) ** 0.25
+    if name == "pomcp":  # CPU grows with the simulations (1000 by default)
+        scale *= params.get("simulations", 1000) / 1000.0
     if name == "hybrid":
         scale *= math.prod(params.get("branch_samples", (8,))) / 8.0 * (
             params.get("inner_iterations", 100) / 100.0)

@@ -7,17 +7,24 @@ next cell from it) and as the sparse prediction operator of the probability maps
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
 
 from ssm.grid import N1_OFFSETS, NEIGHBOUR_OFFSETS, Grid
 
-if TYPE_CHECKING:
-    from ssm.scenario import TargetConfig
+
+class TargetPlacement(Protocol):
+    """What :func:`initial_cells` reads of a scenario's target table
+    (:class:`ssm.scenario.TargetConfig`; a protocol, so that this module, which the planners
+    use, does not import the scenario, which imports the planners' registry)."""
+
+    count: int
+    initial: Sequence[Sequence[float]] | None
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -107,7 +114,8 @@ def scatter_targets(grid: Grid, count: int, rng: np.random.Generator) -> np.ndar
     return rng.integers(0, grid.n_cells, size=count)
 
 
-def initial_cells(targets: TargetConfig, grid: Grid, rng: np.random.Generator) -> np.ndarray:
+def initial_cells(targets: TargetPlacement, grid: Grid, rng: np.random.Generator
+                  ) -> np.ndarray:
     """The targets' cells at t = 0: where ``targets.initial`` puts them, else scattered
     (:func:`scatter_targets`); ``targets`` is a scenario's target table."""
     if targets.initial is not None:

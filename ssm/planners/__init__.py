@@ -235,6 +235,17 @@ def _noncooperative(scenario, grid, rng, turn_radius):
                                                          turn_radius=turn_radius))
 
 
+def _pomcp(scenario, grid, rng, turn_radius):
+    from ssm.planners.pomcp import POMCPPlanner
+
+    p = _params(scenario)
+    s = scenario.sensor
+    return POMCPPlanner(p["simulations"], p["exploration"], p["leg_steps"],
+                        scenario.targets.p_stay, scenario.targets.count,
+                        s.false_negative if s.model == "imperfect" else 0.0,
+                        scenario.belief.loss_threshold, rng)
+
+
 def _dynamic(scenario, grid, rng, turn_radius):
     from ssm.planners.dynamic import DynamicPlanner
 
@@ -292,6 +303,18 @@ PLANNERS: dict[str, PlannerSpec] = {
                             "V_f(chi) + mean re-planning gain, or the direct mean (eq. 4.14)"),
          **_ANNEAL},
         _check_hybrid,
+        single_agent=True,
+    ),
+    "pomcp": PlannerSpec(
+        "pomcp",
+        "reference: POMCP (Silver and Veness 2010), Monte-Carlo tree search over legs on the "
+        "loop's belief, target model and reward",
+        _pomcp,
+        {"simulations": Field(integer(1, 10_000_000), 1000, "simulations per plan"),
+         "exploration": Field(_POS, 0.05, "UCB1 exploration constant c, relative to the "
+                             "largest return per step seen"),
+         "leg_steps": Field(integer(1, 10_000), None, "steps of one macro action (default: "
+                            "the footprint's width, (2k + 1) h / (V dT))")},
         single_agent=True,
     ),
     "dynamic": PlannerSpec(
@@ -394,7 +417,7 @@ def check_planner_targets(name: str, kind: str) -> None:
 # The planners that have the vehicle path model (D63, D65, D66): all but the baselines
 # (greedy, and the lawnmower and guaranteed-search patterns, geometry of their own).
 VEHICLE_PATH_PLANNERS = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
-COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic")
+COMPILED = ("fsoa", "reactive", "hybrid", "cooperative", "noncooperative", "dynamic", "pomcp")
 TEAM_PLANNERS = ("cooperative", "noncooperative")  # each agent plans for itself (chapter 6)
 
 

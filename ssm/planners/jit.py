@@ -32,7 +32,8 @@ from numba import config, njit
 from ssm.file_lock import exclusive_lock
 
 HERE = Path(__file__).resolve().parent
-KERNEL_SOURCES = (HERE / "kernels.py", HERE / "evasive_kernels.py", HERE / "curve_kernels.py")
+KERNEL_SOURCES = (HERE / "kernels.py", HERE / "evasive_kernels.py", HERE / "curve_kernels.py",
+                  HERE / "pomcp_kernels.py")
 PREFIX = "ssm-kernels-"
 
 

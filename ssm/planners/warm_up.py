@@ -103,9 +103,16 @@ def _evasive(r: float) -> None:
 
 # what each compiled planner (ssm.planners.COMPILED) plans with, by target kind; the evasive
 # planners share one annealing kernel, so each warms it up whole
+def _pomcp(r: float) -> None:  # plans agile whatever the path model
+    from ssm.planners.pomcp import POMCPPlanner
+
+    POMCPPlanner(4, 0.5, None, 0.8, 2, 0.05, 0.05, np.random.default_rng(0)).plan(
+        _random_state().restricted_to((0,)))
+
+
 _PLANS = {
     "random": {"fsoa": _fsoa, "reactive": _reactive, "hybrid": _hybrid,
-               "cooperative": _cooperative, "noncooperative": _reactive},
+               "cooperative": _cooperative, "noncooperative": _reactive, "pomcp": _pomcp},
     "evasive": {"dynamic": _evasive, "cooperative": _evasive, "noncooperative": _evasive},
 }
 
@@ -115,10 +122,10 @@ def cache_counts() -> tuple[int, int]:
     over every kernel."""
     from numba.core.registry import CPUDispatcher
 
-    from ssm.planners import curve_kernels, evasive_kernels
+    from ssm.planners import curve_kernels, evasive_kernels, pomcp_kernels
 
     hits = misses = 0
-    for module in (kernels, evasive_kernels, curve_kernels):
+    for module in (kernels, evasive_kernels, curve_kernels, pomcp_kernels):
         for fn in vars(module).values():
             if isinstance(fn, CPUDispatcher):
                 hits += sum(fn.stats.cache_hits.values())

@@ -15,13 +15,13 @@ PROBE = """
 import json, sys
 from numba.core.registry import CPUDispatcher
 from ssm.build import make_vehicles
-from ssm.planners import curve_kernels, evasive_kernels, kernels
+from ssm.planners import curve_kernels, evasive_kernels, kernels, pomcp_kernels
 from ssm.scenario import load_scenario
 from ssm.simulation import MissionLoop
 
 def compiled():
     return {f"{m.__name__}.{k}": len(v.signatures)
-            for m in (kernels, evasive_kernels, curve_kernels)
+            for m in (kernels, evasive_kernels, curve_kernels, pomcp_kernels)
             for k, v in vars(m).items() if isinstance(v, CPUDispatcher) and v.signatures}
 
 fresh = compiled()
@@ -49,6 +49,7 @@ print(json.dumps({"fresh": fresh, "made": made, "plans": plans,
     ("chapter4_case_study", "hybrid", "kernels.anneal"),
     ("chapter4_case_study", "reactive", "kernels.anneal"),
     ("chapter4_case_study", "fsoa", "kernels.anneal"),
+    ("chapter4_case_study", "pomcp", "pomcp_kernels.search"),
     ("chapter6_random_case_study", "noncooperative", "kernels.anneal"),
     ("chapter4_case_study", "fsoa dubins", "kernels.flights"),
     ("chapter4_case_study", "reactive dubins", "kernels.flights"),
@@ -60,7 +61,8 @@ print(json.dumps({"fresh": fresh, "made": made, "plans": plans,
 def test_no_plan_compiles_a_kernel(scenario, planner, kernel):
     """" dubins": the Dubins vehicle with r_c = 20 m, planned with the vehicle path model."""
     planner, _, dubins = planner.partition(" ")
-    over = {"planner.name": planner, "planner.iterations": 50, "output.figures": False}
+    effort = "planner.simulations" if planner == "pomcp" else "planner.iterations"
+    over = {"planner.name": planner, effort: 50, "output.figures": False}
     if dubins:
         over |= {"agents.vehicle": "dubins", "agents.turn_radius": 20.0}
     if planner in ("dynamic", "hybrid"):
