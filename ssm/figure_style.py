@@ -69,6 +69,7 @@ QUANTITIES: dict[str, Quantity] = {
     "arena.width": Quantity(r"arena width $W$", "m"),
     "arena.length": Quantity(r"arena length $L$", "m"),
     "planner.iterations": Quantity("annealing iterations per plan"),
+    "effort": Quantity("planning effort (annealing iterations or POMCP simulations per plan)"),
     "planner.horizon": Quantity(r"planning horizon $T$", "s"),
     "planner.path_model": Quantity("planners' path model"),
     "sensor.model": Quantity("sensor model"),
@@ -110,7 +111,7 @@ def symbol(name: str) -> str:
 DISPLAY_NAMES = {
     "fsoa": "FSOA", "fixed_pattern": "fixed pattern", "noncooperative": "non-cooperative",
     "cooperative": "cooperative", "reactive": "reactive", "hybrid": "hybrid",
-    "greedy": "greedy", "lawnmower": "lawnmower", "dynamic": "dynamic",
+    "greedy": "greedy", "lawnmower": "lawnmower", "dynamic": "dynamic", "pomcp": "POMCP",
     "kinematic": "kinematic", "jsbsim:aerosonde": "Aerosonde (JSBSim)",
     "jsbsim:skywalker_x8": "Skywalker X8 (JSBSim)", "jsbsim:c172p": "Cessna 172P (JSBSim)",
 }

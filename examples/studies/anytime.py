@@ -1,0 +1,100 @@
+"""Anytime profiles at equal planning time (issue 49 item 3): reward against CPU per plan
+for FSOA, the reactive planner and POMCP on the chapter 4 case study, from the stores of
+examples/experiments/anytime_ch4.toml and anytime_ch4_pomcp.toml (same seed: case i of
+every planner and effort meets the same targets).
+
+Prints one Markdown row per (planner, effort): mean reward with its 95 % interval, mean CPU
+per plan, and the paired difference against the reactive planner at 150 iterations (the
+effort of the thesis's comparisons here); draws the profile with --out FILE.
+
+    python examples/studies/anytime.py [ANNEALING_STORE] [POMCP_STORE] [--out FIGURE]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+import ssm
+from ssm.figure_style import COLUMN_WIDTH, SERIES_MARKERS, display_name, label, paper
+
+REFERENCE = ("reactive", 150)  # the planner and effort the others are paired against
+
+
+def profile(stores: list[Path]) -> pd.DataFrame:
+    """One row per completed mission: planner, effort (its iterations or simulations),
+    case, reward, CPU per plan (s)."""
+    frames = []
+    for store in stores:
+        d = ssm.load_results(store)
+        d = d[d.status == "completed"]
+        frames.append(pd.DataFrame({
+            "planner": d.planner, "effort": d.effort.astype(int), "case": d.case,
+            "reward": d.average_reward, "cpu": d["timing.planning_cpu_s.mean"]}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def interval(x: np.ndarray) -> tuple[float, float]:
+    """Mean and half-width of the Student-t 95 % interval."""
+    x = np.asarray(x, dtype=float)
+    if len(x) < 2:
+        return float(x.mean()), float("nan")
+    return float(x.mean()), float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)))
+
+
+def table(p: pd.DataFrame) -> pd.DataFrame:
+    """Per (planner, effort): cases, reward mean and interval, CPU per plan, and the paired
+    difference against :data:`REFERENCE` on the cases both completed."""
+    ref = p[(p.planner == REFERENCE[0]) & (p.effort == REFERENCE[1])].set_index("case").reward
+    rows = []
+    for (planner, effort), g in p.groupby(["planner", "effort"]):
+        m, h = interval(g.reward)
+        both = g.set_index("case").reward.align(ref, join="inner")
+        dm, dh = interval(both[0] - both[1]) if len(both[0]) else (np.nan, np.nan)
+        rows.append({"planner": planner, "effort": effort, "cases": len(g), "reward": m,
+                     "reward_ci": h, "cpu_ms": 1e3 * g.cpu.mean(), "diff": dm, "diff_ci": dh})
+    return pd.DataFrame(rows).sort_values(["planner", "effort"])
+
+
+def draw(t: pd.DataFrame, out: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    with paper():
+        fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.6))
+        for i, (planner, g) in enumerate(t.groupby("planner")):
+            ax.errorbar(g.cpu_ms, g.reward, yerr=g.reward_ci, marker=SERIES_MARKERS[i],
+                        capsize=2, label=display_name(planner))
+        ax.set_xscale("log")
+        ax.set_xlabel("mean planning CPU time per plan (ms)")
+        ax.set_ylabel(label("average_reward"))
+        n = int(t.cases.min())
+        ax.set_title(f"Chapter 4 case study, n = 5, p_s = 0.8 ({n}+ paired cases; 95 % CI)")
+        ax.legend()
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out)
+        plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("stores", nargs="*", type=Path,
+                    default=[Path("results/anytime_ch4"), Path("results/anytime_ch4_pomcp")])
+    ap.add_argument("--out", type=Path, help="draw the profile into this image file")
+    args = ap.parse_args()
+    t = table(profile(args.stores))
+    print("| planner | effort | cases | reward (95 % CI) | CPU per plan | vs reactive 150 (paired) |")
+    print("|---|---|---|---|---|---|")
+    for r in t.itertuples():
+        print(f"| {display_name(r.planner)} | {r.effort} | {r.cases} | {r.reward:.3f} "
+              f"± {r.reward_ci:.3f} | {r.cpu_ms:.2f} ms | {r.diff:+.3f} ± {r.diff_ci:.3f} |")
+    if args.out:
+        draw(t, args.out)
+
+
+if __name__ == "__main__":
+    main()
