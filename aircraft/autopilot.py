@@ -516,7 +516,9 @@ class Autopilot:
 
     :meth:`step` runs 120 times per simulated second next to a JSBSim step of ~5 us, so
     it takes plain floats and reads the gains from local variables (unpacked once per
-    call from :attr:`g`); assigning a new :attr:`g` takes effect at the next step."""
+    call from :attr:`g`); assigning a new :attr:`g` takes effect at the next step and holds
+    until :meth:`reset` (which restores the trim design, :attr:`trim_gains`) or, with a
+    schedule (:meth:`use_schedule`), its next update."""
 
     def __init__(self, gains: AutopilotGains, dt: float = 1.0 / RATE_HZ) -> None:
         self.trim_gains = gains  # the design at the trim the aircraft is reset to
