@@ -60,6 +60,22 @@ def table(p: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values(["planner", "effort"])
 
 
+def equal_cpu(p: pd.DataFrame, t: pd.DataFrame, planner: str = "pomcp",
+              against: str = "reactive") -> list[tuple[int, int, float, float, float, float]]:
+    """For each effort of ``planner``, the effort of ``against`` nearest in CPU per plan (on
+    a log scale) and the paired difference: (effort, its CPU ms, other effort, other CPU ms,
+    mean difference, 95 % half-width)."""
+    mine, other = t[t.planner == planner], t[t.planner == against]
+    out = []
+    for r in mine.itertuples():
+        o = other.iloc[int(np.argmin(np.abs(np.log(other.cpu_ms.to_numpy() / r.cpu_ms))))]
+        a = p[(p.planner == planner) & (p.effort == r.effort)].set_index("case").reward
+        b = p[(p.planner == against) & (p.effort == o.effort)].set_index("case").reward
+        x, y = a.align(b, join="inner")
+        out.append((r.effort, r.cpu_ms, int(o.effort), o.cpu_ms, *interval(x - y)))
+    return out
+
+
 def draw(t: pd.DataFrame, out: Path) -> None:
     import matplotlib.pyplot as plt
 
@@ -72,7 +88,7 @@ def draw(t: pd.DataFrame, out: Path) -> None:
         ax.set_xlabel("mean planning CPU time per plan (ms)")
         ax.set_ylabel(label("average_reward"))
         n = int(t.cases.min())
-        ax.set_title(f"Chapter 4 case study, n = 5, p_s = 0.8 ({n}+ paired cases; 95 % CI)")
+        ax.set_title(f"case study ($n$ = 5, $p_s$ = 0.8), {n} cases, 95 % CI")
         ax.legend()
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
@@ -86,12 +102,18 @@ def main() -> None:
                     default=[Path("results/anytime_ch4"), Path("results/anytime_ch4_pomcp")])
     ap.add_argument("--out", type=Path, help="draw the profile into this image file")
     args = ap.parse_args()
-    t = table(profile(args.stores))
+    p = profile(args.stores)
+    t = table(p)
     print("| planner | effort | cases | reward (95 % CI) | CPU per plan | vs reactive 150 (paired) |")
     print("|---|---|---|---|---|---|")
     for r in t.itertuples():
         print(f"| {display_name(r.planner)} | {r.effort} | {r.cases} | {r.reward:.3f} "
               f"± {r.reward_ci:.3f} | {r.cpu_ms:.2f} ms | {r.diff:+.3f} ± {r.diff_ci:.3f} |")
+    print("\nAt about equal CPU per plan (paired on the same cases):\n")
+    print("| POMCP simulations (CPU) | reactive iterations (CPU) | POMCP - reactive (95 % CI) |")
+    print("|---|---|---|")
+    for e, c, oe, oc, dm, dh in equal_cpu(p, t):
+        print(f"| {e} ({c:.1f} ms) | {oe} ({oc:.1f} ms) | {dm:+.3f} [{dm - dh:+.3f}, {dm + dh:+.3f}] |")
     if args.out:
         draw(t, args.out)
 

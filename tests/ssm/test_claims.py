@@ -76,3 +76,23 @@ def test_the_headline_numbers_are_the_stores(page):
     up, _down, _ge, n = st.cells_summary(j, st.R)
     assert f"{up}/{n} cells" in page and (up, n) == (27, 27)
     assert f"pooled {st.fmt(j['diff']).split(' (n')[0]}" in page
+
+
+def test_the_anytime_numbers_quoted_are_the_stores(page):
+    """The equal-CPU comparison of POMCP and the reactive planner, as docs/claims.md and
+    docs/chapter4.md quote it, recomputed by examples/studies/anytime.py's own functions."""
+    path = ROOT / "examples" / "studies" / "anytime.py"
+    spec = importlib.util.spec_from_file_location("anytime_study", path)
+    anytime = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(anytime)
+    results = ROOT / "docs" / "results"
+    p = anytime.profile([results / "anytime_ch4.sqlite", results / "anytime_ch4_pomcp.sqlite"])
+    t = anytime.table(p)
+    assert set(t.cases) == {30}
+    rows = {e: (oe, dm, dh) for e, _c, oe, _oc, dm, dh in anytime.equal_cpu(p, t)}
+    chapter4 = (ROOT / "docs" / "chapter4.md").read_text()
+    for effort, other in ((1000, 500), (3000, 1500)):
+        oe, dm, dh = rows[effort]
+        assert oe == other
+        quoted = f"{dm:+.3f} [{dm - dh:+.3f}, {dm + dh:+.3f}]"
+        assert quoted in page and quoted in chapter4, quoted
