@@ -1,13 +1,14 @@
 """Anytime profiles at equal planning time (issue 49 item 3): reward against CPU per plan
-for FSOA, the reactive planner and POMCP on the chapter 4 case study, from the stores of
-examples/experiments/anytime_ch4.toml and anytime_ch4_pomcp.toml (same seed: case i of
-every planner and effort meets the same targets).
+for FSOA, the reactive and hybrid planners and POMCP on the chapter 4 case study, from the
+stores of examples/experiments/anytime_ch4.toml, anytime_ch4_pomcp.toml and
+anytime_ch4_hybrid.toml (same seed: case i of every planner and effort meets the same
+targets).
 
 Prints one Markdown row per (planner, effort): mean reward with its 95 % interval, mean CPU
 per plan, and the paired difference against the reactive planner at 150 iterations (the
 effort of the thesis's comparisons here); draws the profile with --out FILE.
 
-    python examples/studies/anytime.py [ANNEALING_STORE] [POMCP_STORE] [--out FIGURE]
+    python examples/studies/anytime.py [STORE ...] [--out FIGURE]
 """
 
 from __future__ import annotations
@@ -99,7 +100,8 @@ def draw(t: pd.DataFrame, out: Path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("stores", nargs="*", type=Path,
-                    default=[Path("results/anytime_ch4"), Path("results/anytime_ch4_pomcp")])
+                    default=[Path("results/anytime_ch4"), Path("results/anytime_ch4_pomcp"),
+                             Path("results/anytime_ch4_hybrid")])
     ap.add_argument("--out", type=Path, help="draw the profile into this image file")
     args = ap.parse_args()
     p = profile(args.stores)
@@ -109,11 +111,17 @@ def main() -> None:
     for r in t.itertuples():
         print(f"| {display_name(r.planner)} | {r.effort} | {r.cases} | {r.reward:.3f} "
               f"± {r.reward_ci:.3f} | {r.cpu_ms:.2f} ms | {r.diff:+.3f} ± {r.diff_ci:.3f} |")
-    print("\nAt about equal CPU per plan (paired on the same cases):\n")
-    print("| POMCP simulations (CPU) | reactive iterations (CPU) | POMCP - reactive (95 % CI) |")
-    print("|---|---|---|")
-    for e, c, oe, oc, dm, dh in equal_cpu(p, t):
-        print(f"| {e} ({c:.1f} ms) | {oe} ({oc:.1f} ms) | {dm:+.3f} [{dm - dh:+.3f}, {dm + dh:+.3f}] |")
+    for against in ("reactive", "hybrid"):
+        if against not in set(t.planner) or "pomcp" not in set(t.planner):
+            continue
+        print(f"\nPOMCP against {against} at about equal CPU per plan (paired on the same "
+              "cases):\n")
+        print(f"| POMCP simulations (CPU) | {against} iterations (CPU) | POMCP - {against} "
+              "(95 % CI) |")
+        print("|---|---|---|")
+        for e, c, oe, oc, dm, dh in equal_cpu(p, t, against=against):
+            print(f"| {e} ({c:.1f} ms) | {oe} ({oc:.1f} ms) | {dm:+.3f} [{dm - dh:+.3f}, "
+                  f"{dm + dh:+.3f}] |")
     if args.out:
         draw(t, args.out)
 
