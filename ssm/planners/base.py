@@ -86,6 +86,19 @@ class Planner(Protocol):
     def plan(self, state: PlanningState) -> Plan: ...
 
 
+def known_ages(state: PlanningState) -> np.ndarray:
+    """Steps since each known target's last detection, round(age / dT)."""
+    return np.array([round(kt.age / state.dt) for kt in state.known], dtype=np.int64)
+
+
+def degrade_over(state: PlanningState, ages: np.ndarray) -> np.ndarray:
+    """B*(s dT) (``state.degrade``) long enough for the oldest known target to the horizon's
+    end, max(ages) + H + 2 steps; past its end it keeps its last value."""
+    length = int(ages.max(initial=0)) + state.horizon_steps + 2
+    d = np.asarray(state.degrade, dtype=float)
+    return d if len(d) >= length else np.concatenate([d, np.full(length - len(d), d[-1])])
+
+
 def timed_plan(planner: Planner, state: PlanningState) -> tuple[Plan, float, float]:
     """``planner.plan(state)`` with the wall time and the calling thread's CPU time it took
     (s). The CPU window lies inside the wall one, so the CPU time never exceeds the wall time

@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ssm.planners.base import Plan, PlanningState, path_through
+from ssm.planners.base import Plan, PlanningState, degrade_over, known_ages, path_through
 
 
 class GreedyPlanner:
     def plan(self, state: PlanningState) -> Plan:
         grid, nh = state.grid, state.horizon_steps
-        ages = np.array([round(k.age / state.dt) for k in state.known], dtype=np.int64)
-        bstar = _extend(state.degrade, int(ages.max(initial=0)) + nh + 2)
+        ages = known_ages(state)
+        bstar = degrade_over(state, ages)
         cum = np.concatenate(([0.0], np.cumsum(bstar)))  # cum[n] = sum_{u<n} B*(u)
 
         search = grid.search_cells
@@ -81,10 +81,3 @@ class GreedyPlanner:
             info_targets.append(monitored)
         value = (baseline + total_gain) / nh
         return Plan(tuple(paths), value, {"cells": info_cells, "monitors": info_targets})
-
-
-def _extend(degrade: np.ndarray, length: int) -> np.ndarray:
-    """B* long enough to index ``length`` steps; past its end it keeps its last value."""
-    if len(degrade) >= length:
-        return degrade
-    return np.concatenate([degrade, np.full(length - len(degrade), degrade[-1])])

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssm.planners import kernels
-from ssm.planners.base import PlanningState
+from ssm.planners.base import PlanningState, degrade_over, known_ages
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,11 +60,8 @@ class PlanModel:
         grid = state.grid
         group = (agent,) if agents is None else tuple(agents)
         H = state.horizon_steps
-        ages = np.array([round(kt.age / state.dt) for kt in state.known], dtype=np.int64)
-        length = int(ages.max(initial=0)) + H + 2
-        d = np.asarray(state.degrade, dtype=float)
-        if len(d) < length:
-            d = np.concatenate([d, np.full(length - len(d), d[-1])])
+        ages = known_ages(state)
+        d = degrade_over(state, ages)
         bstar = np.where(d >= loss_threshold, d, 0.0)
         cumb = np.concatenate(([0.0], np.cumsum(bstar)))
         pos = np.ascontiguousarray(state.positions[list(group)], dtype=float)

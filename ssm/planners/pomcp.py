@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from ssm.planners.base import Plan, PlanningState
+from ssm.planners.base import Plan, PlanningState, degrade_over, known_ages
+from ssm.planners.pomcp_kernels import N_HEADINGS
 from ssm.vehicle import WaypointPath
 
 MAX_TARGETS = 62  # observations are bitmasks of the targets detected in a leg (int64)
@@ -57,11 +58,8 @@ class POMCPPlanner:
         leg = min(leg, H)
         depth = math.ceil(H / leg)
         last_leg = H - (depth - 1) * leg
-        ages = np.array([round(kt.age / state.dt) for kt in state.known], dtype=np.int64)
-        d = np.asarray(state.degrade, dtype=float)
-        length = int(ages.max(initial=0)) + H + 2
-        if len(d) < length:
-            d = np.concatenate([d, np.full(length - len(d), d[-1])])
+        ages = known_ages(state)
+        d = degrade_over(state, ages)
         bstar = np.where(d >= self.loss_threshold, d, 0.0)
         cells = np.array([kt.cell for kt in state.known], dtype=np.int64)
         pu_cdf = np.cumsum(np.asarray(state.p_unknown, dtype=float))
@@ -74,8 +72,11 @@ class POMCPPlanner:
             grid.k, width, height, cells, np.ones(len(cells), dtype=np.bool_), ages,
             n_unknown, pu_cdf, table.dest, table.cumulative, bstar, self.false_negative,
             self.exploration, int(self.rng.integers(2**31 - 1)))
-        points, monitors = _waypoints(path, x0, y0, leg, last_leg, depth, step, grid, cells,
-                                      [kt.target for kt in state.known], width, height)
+        ends = pomcp_kernels.flown_route(path, x0, y0, depth, leg, last_leg, step, grid.h,
+                                         grid.nx, width, height, cells)
+        points = _distinct(ends)
+        monitors = [int(state.known[int(a) - N_HEADINGS].target) for a in path
+                    if N_HEADINGS <= a < N_HEADINGS + len(cells)]
         first = int(path[0]) if path[0] >= 0 else int(np.argmax(visits))
         info = {"planner": self.name, "simulations": self.simulations, "nodes": int(nodes),
                 "cells": [[grid.cell_at(float(x), float(y)) for x, y in points[1:]]],
@@ -83,39 +84,10 @@ class POMCPPlanner:
         return Plan((WaypointPath(points, state.speed),), float(values[first]), info)
 
 
-def _waypoints(path: np.ndarray, x0: float, y0: float, leg: int, last_leg: int, depth: int,
-               step: float, grid, cells: np.ndarray, targets: list[int], width: float,
-               height: float) -> tuple[np.ndarray, list[int]]:
-    """The UAV's positions at the ends of the legs of the most visited history (as the
-    kernel flies them), continued on its last heading to the horizon where the history ends
-    or turns to a target found inside it (whose x_hat the root does not know)."""
-    from ssm.planners.pomcp_kernels import N_HEADINGS
-
-    px, py = x0, y0
-    pts, monitors = [(x0, y0)], []
-    heading = 0
-    for d in range(depth):
-        a = int(path[d]) if d < len(path) else -1
-        if a < 0 or (a >= N_HEADINGS and a - N_HEADINGS >= len(cells)):
-            a = heading  # the history ends: straight on
-        steps = leg if d < depth - 1 else last_leg
-        if a < N_HEADINGS:
-            heading = a
-            th = 2.0 * math.pi * a / N_HEADINGS
-            dx, dy = math.cos(th), math.sin(th)
-            for _ in range(steps):
-                px = min(max(px + step * dx, 0.0), width)
-                py = min(max(py + step * dy, 0.0), height)
-        else:
-            lam = a - N_HEADINGS
-            gx, gy = (float(v) for v in grid.centres[int(cells[lam])])
-            dist = math.hypot(gx - px, gy - py)
-            reach = min(dist, steps * step)
-            if dist > 1e-9:
-                px, py = px + (gx - px) * reach / dist, py + (gy - py) * reach / dist
-            monitors.append(int(targets[lam]))
-        if math.hypot(px - pts[-1][0], py - pts[-1][1]) > 1e-9:
-            pts.append((px, py))
-    if len(pts) == 1:  # over x_hat already: hold there
-        pts.append((x0, y0))
-    return np.array(pts, dtype=float), monitors
+def _distinct(ends: np.ndarray) -> np.ndarray:
+    """The route's points without consecutive repeats (a leg that ends where the last did:
+    over x_hat, or against the arena's edge); two points at least (hold: start twice)."""
+    keep = [0] + [i for i in range(1, len(ends))
+                  if math.hypot(*(ends[i] - ends[i - 1])) > 1e-9]
+    pts = ends[keep]
+    return pts if len(pts) > 1 else np.vstack([pts, pts])

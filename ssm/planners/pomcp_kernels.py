@@ -52,6 +52,48 @@ def _draw(cdf):
 
 
 @kernel
+def _fly(a, px, py, step, h, nx, width, height, xhat):
+    """The UAV one step on macro action ``a`` from (px, py): along heading ``a``, or towards
+    the centre of target ``a - N_HEADINGS``'s x_hat, stopping over it (the agile vehicle
+    turns on the spot); held inside the arena."""
+    if a < N_HEADINGS:
+        th = 2.0 * math.pi * a / N_HEADINGS
+        dx, dy = math.cos(th), math.sin(th)
+    else:
+        lam = a - N_HEADINGS
+        gx = (xhat[lam] % nx + 0.5) * h
+        gy = (xhat[lam] // nx + 0.5) * h
+        d = math.hypot(gx - px, gy - py)
+        if d > 1e-9:
+            dx, dy = (gx - px) / d, (gy - py) / d
+        else:
+            dx, dy = 0.0, 0.0
+        if d < step:  # reaches x_hat this step: stops over it
+            dx, dy = dx * d / step, dy * d / step
+    return min(max(px + step * dx, 0.0), width), min(max(py + step * dy, 0.0), height)
+
+
+@kernel
+def flown_route(path, x0, y0, depth, leg, last_leg, step, h, nx, width, height, xhat):
+    """The UAV's positions at the ends of the legs of ``path`` (depth + 1 rows, the start
+    first), as :func:`search` flies them; where the path ends (-1) or turns to a target
+    the root does not know (an index >= len(xhat)), it flies on along its last heading."""
+    out = np.empty((depth + 1, 2))
+    out[0, 0], out[0, 1] = x0, y0
+    px, py, heading = x0, y0, 0
+    for d in range(depth):
+        a = path[d]
+        if a < 0 or (a >= N_HEADINGS and a - N_HEADINGS >= xhat.shape[0]):
+            a = heading
+        elif a < N_HEADINGS:
+            heading = a
+        for _ in range(leg if d < depth - 1 else last_leg):
+            px, py = _fly(a, px, py, step, h, nx, width, height, xhat)
+        out[d + 1, 0], out[d + 1, 1] = px, py
+    return out
+
+
+@kernel
 def _leg(a, px, py, steps, step, h, nx, ny, k, width, height, true_cell, known, xhat, age,
          dest, cum, bstar, p_fn):
     """Fly macro action ``a`` for ``steps`` steps from (px, py), updating the targets' state
@@ -60,22 +102,7 @@ def _leg(a, px, py, steps, step, h, nx, ny, k, width, height, true_cell, known, 
     reward = 0.0
     obs = 0
     for _ in range(steps):
-        if a < N_HEADINGS:
-            th = 2.0 * math.pi * a / N_HEADINGS
-            dx, dy = math.cos(th), math.sin(th)
-        else:
-            lam = a - N_HEADINGS
-            gx = (xhat[lam] % nx + 0.5) * h
-            gy = (xhat[lam] // nx + 0.5) * h
-            d = math.hypot(gx - px, gy - py)
-            if d > 1e-9:
-                dx, dy = (gx - px) / d, (gy - py) / d
-            else:
-                dx, dy = 0.0, 0.0
-            if d < step:  # reaches x_hat this step: stops over it (turns on the spot)
-                dx, dy = dx * d / step, dy * d / step
-        px = min(max(px + step * dx, 0.0), width)
-        py = min(max(py + step * dy, 0.0), height)
+        px, py = _fly(a, px, py, step, h, nx, width, height, xhat)
         ci = min(int(px / h), nx - 1)
         cj = min(int(py / h), ny - 1)
         for lam in range(n):

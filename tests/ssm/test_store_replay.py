@@ -33,6 +33,8 @@ from ssm.sweep import run_case, tasks_for
     # the thesis's agile planners on the Dubins vehicle, swept again under D64 and D65
     ("fig5_9_quick", ("dynamic",), 1, "average_uncertainty", {}),
     ("turning_radius", ("reactive",), 1, "average_reward", {"turn_radius": 80}),
+    # the POMCP reference planner's tree search and route (D79)
+    ("anytime_ch4_pomcp", ("pomcp",), 1, "average_reward", {"effort": "1000"}),
 ])
 def test_committed_store_cases_replay_bit_for_bit(store, planners, n, metric, cell):
     exp = load_experiment(f"examples/experiments/{store}.toml")
