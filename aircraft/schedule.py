@@ -22,7 +22,7 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -124,8 +124,6 @@ def check_schedule(model: str, altitude: float, schedule: GainSchedule, reports:
     """Check ``schedule`` at each design speed (``reports``: speed -> its
     :class:`aircraft.autopilot.DesignReport`) and half-way between neighbours, on the
     aircraft trimmed and linearised there (the trims its integrators fly at)."""
-    from dataclasses import replace
-
     from aircraft.autopilot import closed_loop_poles, dutch_roll_damping, loop_margins
     from aircraft.linearize import linearize
     from aircraft.trim import trim_model
