@@ -74,7 +74,7 @@ from mission.link import MavLink, parse_connection
 from mission.protocol import RELATIVE_ALTITUDE_RANGE
 from mission.serve_params import ParameterServer
 from mission.vehicle_side import MissionVehicle, autopilot_of
-from ssm.validation import SPEED_RANGE
+from ssm.validation import HEIGHT_RANGE, MAX_TURN_RADIUS_M, SPEED_RANGE
 from ssm.vehicle import Vehicle, VehicleFault, WaypointPath
 
 # ArduPlane's custom modes (ArduPlane/mode.h), which MAVProxy and QGC name for a fixed wing.
@@ -833,8 +833,8 @@ def _floats(text: str, what: str, n_min: int, n_max: int) -> list[float]:
 
 # the ranges of the numeric options: what a MAVLink message can carry and an aircraft fly
 # (--height 1e308 overflowed VFR_HUD's float), the scenario's bounds where it has them
-_RANGES = {"--speed": (*SPEED_RANGE, "m/s"), "--turn-radius": (0.0, 100_000.0, "m"),
-           "--height": (1.0, 10_000.0, "m"), "--speedup": (0.001, 10_000.0, "x"),
+_RANGES = {"--speed": (*SPEED_RANGE, "m/s"), "--turn-radius": (0.0, MAX_TURN_RADIUS_M, "m"),
+           "--height": (*HEIGHT_RANGE, "m"), "--speedup": (0.001, 10_000.0, "x"),
            "--rate": (0.1, 1000.0, "Hz"), "--item-timeout": (0.001, 3600.0, "s"),
            "--duration": (0.0, 1e9, "s")}
 

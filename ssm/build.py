@@ -10,7 +10,7 @@ import math
 from collections.abc import Callable
 
 from ssm.scenario import Scenario
-from ssm.validation import ConfigError
+from ssm.validation import MAX_TURN_RADIUS_M, ConfigError
 from ssm.vehicle import KinematicVehicle, Vehicle, ground_turn_radius
 
 AVAILABLE_VEHICLES = ("kinematic", "dubins", "jsbsim", "mavlink")
@@ -128,7 +128,6 @@ def serve_vehicle(spec: str, cfg):
 DEFAULT_BANK_LIMIT_DEG = 45.0  # a fixed wing's bank limit when no aircraft names one
 DEFAULT_ROLL_TAU_S = 0.3  # first-order roll lag of a small fixed wing, when none is designed
 ROLL_RATE_LIMIT_DEG_S = 60.0  # ... and its roll-rate limit
-MAX_FLY_TURN_RADIUS_M = 100_000.0  # a Dubins re-fly's radius: beyond it, no turn is flown
 
 
 def fly_vehicle(
@@ -252,9 +251,9 @@ def fly_vehicle(
     else:
         r_c = speed * speed / (STANDARD_GRAVITY * math.tan(math.radians(bank)))
         sources["turn_radius_m"] = f"V^2 / (g tan bank) at {speed:g} m/s and {bank:g} deg"
-    if not (math.isfinite(r_c) and 0 < r_c <= MAX_FLY_TURN_RADIUS_M):
+    if not (math.isfinite(r_c) and 0 < r_c <= MAX_TURN_RADIUS_M):
         raise ConfigError(f"--turn-radius = {r_c:g} is not allowed; allowed: a radius in (0, "
-                          f"{MAX_FLY_TURN_RADIUS_M:g}] m")
+                          f"{MAX_TURN_RADIUS_M:g}] m")
 
     guidance = {}
     if spec is not None and turn_radius is None:

@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from ssm.validation import (
+    HEIGHT_RANGE,
+    MAX_TURN_RADIUS_M,
     SPEED_RANGE,
     ConfigError,
     Field,
@@ -227,20 +229,20 @@ _PLANNER_COMMON = {
                         "(turns on the spot, the thesis's) or 'vehicle' (valued on the flight "
                         "the vehicle makes); default 'vehicle' when the vehicle has a "
                         "turning limit"),
-    "path_radius": Field(number(0.0, 100_000.0, lo_open=True), None, "the turning radius the "
+    "path_radius": Field(number(0.0, MAX_TURN_RADIUS_M, lo_open=True), None, "the turning radius the "
                          "vehicle path model plans at, m (default the vehicle's own)"),
 }
 _BELIEF = {"loss_threshold": Field(number(0.0, 1.0, hi_open=True), 0.05)}
 _OUTPUT = {"figures": Field(boolean, True), "trace": Field(boolean, True)}
 _MISSION = {
-    "height": Field(number(1.0, 10_000.0), 100.0),
+    "height": Field(number(*HEIGHT_RANGE), 100.0),
     "frame": Field(choice("relative", "amsl"), "relative"),
     "mode": Field(choice("mission", "guided"), "mission"),
     "acceptance_radius": Field(number(0.0, 10_000.0), 10.0),
     "takeoff": Field(boolean, True),
     "takeoff_timeout": Field(number(1.0, 3600.0), 180.0),
     "lookahead": Field(number(1.0, 100_000.0), 240.0),
-    "turn_radius": Field(number(0.0, 100_000.0), 0.0),
+    "turn_radius": Field(number(0.0, MAX_TURN_RADIUS_M), 0.0),
 }
 
 

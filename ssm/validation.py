@@ -344,6 +344,11 @@ MAX_WORKERS = 1024  # local worker processes of a sweep (each a Python process o
 #: The speeds a UAV (an agent, a plan file's, --speed) may fly, m/s: below, a flight of a
 #: plan's legs takes years of simulated time (a plan at 1e-12 m/s hung ssm export)
 SPEED_RANGE = (0.1, 1000.0)
+#: The largest turning radius a scenario, a plan or a re-fly names, m (beyond it no turn
+#: is flown: the legs are straight lines)
+MAX_TURN_RADIUS_M = 100_000.0
+#: Flying heights above home, m (mission.height, ssm serve --height)
+HEIGHT_RANGE = (1.0, 10_000.0)
 
 
 def speed_problem(value: Any) -> str | None:
