@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from ssm.planners import pomcp_kernels
 from ssm.planners.base import Plan, PlanningState, degrade_over, known_ages
 from ssm.planners.pomcp_kernels import N_HEADINGS
 from ssm.vehicle import WaypointPath
@@ -46,7 +47,6 @@ class POMCPPlanner:
         self.rng = rng
 
     def plan(self, state: PlanningState) -> Plan:
-        from ssm.planners import pomcp_kernels
         from ssm.targets import move_table
 
         if state.n_agents != 1:
