@@ -1,6 +1,6 @@
 """A JSBSim aircraft as a :class:`ssm.vehicle.Vehicle`: trimmed at the scenario's speed and
-altitude, flown at 120 Hz by the designed autopilot (:mod:`aircraft.autopilot`) and the
-L1 guidance of :mod:`flight.guidance`.
+altitude, flown at 120 Hz by the designed autopilot (:mod:`aircraft.autopilot`) and at
+60 Hz by the L1 guidance of :mod:`flight.guidance` (:data:`GUIDANCE_HZ`).
 
 Frames: JSBSim integrates on the WGS-84 ellipsoid; the arena's local frame (x east,
 y north, origin at the south-west corner) is placed on it by a
@@ -45,6 +45,11 @@ from flight.guidance import L1Guidance, L1Params, legs_from
 from ssm.vehicle import VehicleFault, VehicleState, WaypointPath
 
 MIN_AGL = 2.0  # m: lower than this the aircraft has hit the ground (flat arena)
+#: The L1 guidance's update rate (Hz) at least: ArduPlane runs its navigation controller in
+#: the 50 Hz main loop, the autopilot's inner loops run at the JSBSim rate. At 120 Hz the
+#: guidance runs every second step (60 Hz), its bank command held in between; every step
+#: it was 38 % of the loop's cost (docs/performance.md).
+GUIDANCE_HZ = 50.0
 #: The strongest steady wind, as a fraction of the airspeed, the aircraft is flown in: the
 #: upwind ground speed is then 0.4 V and the downwind turn (1 + 0.6)^2 = 2.6 times as wide
 #: over the ground as in still air. Tested from every direction with moderate turbulence
@@ -171,6 +176,7 @@ class JSBSimVehicle:
         self._trim(0.0, 0.0, 0.0)
         self.design = designed_autopilot(model, self.speed, self.altitude)
         self.autopilot = Autopilot(self.design.gains, 1.0 / self.rate_hz)
+        self.guidance_every = max(1, int(self.rate_hz / GUIDANCE_HZ + 1e-9))
         self.min_turn_radius = self.spec.turn_radius(self.speed)  # level turn at the limit
         # what its planners plan at (D63): the measured steady turn where the composition
         # root gives it (aircraft.turning), else the level-turn formula
@@ -288,6 +294,7 @@ class JSBSimVehicle:
         self._time = 0.0
         self.log.clear()
         self.last_command = None
+        self._phi_c = 0.0  # wings level until the guidance first runs on a path
         self._state = self._read_state(0.0)
         return self._state
 
@@ -345,12 +352,15 @@ class JSBSimVehicle:
         alpha_max = n["alpha_max"].get_double_value()
         bank_fault = self.spec.bank_limit + BANK_MARGIN
         n_max = self.spec.limit_load_factor
-        phi_c = 0.0  # no path: wings level
+        phi_c = self._phi_c if has_path else 0.0  # no path: wings level
+        every = self.guidance_every
         steps = self._steps
         try:
             while steps < target:
                 vt, h, phi = get_vt() * FT, get_h() * FT, get_phi()
-                if has_path:
+                # on the absolute step count, so a mission flies the same whatever the
+                # lengths of the advance() calls it is cut into
+                if has_path and steps % every == 0:
                     dlat, dlon = get_lat() - lat0, get_lon() - lon0
                     px, py = jxx * dlat + jxy * dlon, jyx * dlat + jyy * dlon
                     cmd = command((px, py), (get_ve() * FT, get_vn() * FT))
@@ -412,6 +422,7 @@ class JSBSimVehicle:
                                 f"{n_max:g} g (limit_load_factor)")
         finally:
             self._steps = steps
+            self._phi_c = phi_c
         self._time = t_end
         self._state = self._read_state(t_end)
         return self._state
@@ -425,7 +436,8 @@ class JSBSimVehicle:
         dlon = n["lon"].get_double_value() - self._lon0
         jxx, jxy, jyx, jyy = self._jac
         vx, vy = n["ve"].get_double_value() * FT, n["vn"].get_double_value() * FT
-        xt = self.last_command.cross_track_error if self._has_path else 0.0
+        cmd = self.last_command if self._has_path else None  # (None before its first run)
+        xt = cmd.cross_track_error if cmd is not None else 0.0
         self.log.append((steps / self.rate_hz, jxx * dlat + jxy * dlon, jyx * dlat + jyy * dlon,
                          h, vt, phi, theta, phi_c, math.atan2(vy, vx), xt, el, thr, ail, rud))
 

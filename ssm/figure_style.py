@@ -58,7 +58,6 @@ QUANTITIES: dict[str, Quantity] = {
     # sweep axes (scenario keys and the experiments' named axes)
     "planner": Quantity("planner"),
     "turn_radius": Quantity(r"turning radius $r_c$", "m"),
-    "r_c": Quantity(r"turning radius $r_c$", "m"),
     "agents.turn_radius": Quantity(r"turning radius $r_c$", "m"),
     "targets.count": Quantity(r"number of targets $n$"),
     "targets.p_stay": Quantity(r"probability of staying $p_s$ (eq. 3.2)"),

@@ -95,7 +95,7 @@ def main():
         j = paired(q[q["targets.count"] == n], "reactive", "fsoa", "average_reward", ["targets.count"])
         print(f"  fig4_21_quick n = {n}: reactive - fsoa {fmt(j['diff'])}")
     p = S("turning_radius_path_models")
-    j = paired(p[(p.r_c == 5) & (p.path == "agile")], "reactive", "fsoa", "average_reward", ["r_c"])
+    j = paired(p[(p.turn_radius == 5) & (p.path == "agile")], "reactive", "fsoa", "average_reward", ["turn_radius"])
     print("  turning_radius_path_models r_c = 5 agile: reactive - fsoa", fmt(j["diff"]))
     g = S("fig4_22")
     for a, b in [("reactive", "fsoa"), ("reactive", "hybrid"), ("hybrid", "fsoa")]:

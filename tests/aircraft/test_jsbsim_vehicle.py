@@ -131,10 +131,37 @@ def test_advance_slicing_does_not_change_the_flight() -> None:
         v.reset(0.0, 0.0, 0.0)
         v.follow(path)
     a.advance(30.0)
-    for _ in range(300):
-        b.advance(0.1)
+    # slices of odd numbers of 120 Hz steps: the 60 Hz guidance keeps its own phase
+    t = 0.0
+    for k in range(1, 1000):
+        t = min(30.0, t + (7 if k % 2 else 3) / 120.0)
+        b.advance(t - b.state.time)
+        if t >= 30.0:
+            break
     assert (b.state.x, b.state.y) == pytest.approx((a.state.x, a.state.y), abs=1e-6)
     assert b.state.time == pytest.approx(30.0)
+
+
+def test_the_guidance_runs_at_60_hz_and_its_bank_is_held_between() -> None:
+    """ArduPlane runs L1 in its 50 Hz loop; here every second 120 Hz step (GUIDANCE_HZ)."""
+    v = JSBSimVehicle("skywalker_x8", 18.0, 100.0)
+    calls = []
+
+    class Counting:
+        def __init__(self, inner):
+            self.inner = inner
+
+        def command(self, position, velocity):
+            calls.append(position)
+            return self.inner.command(position, velocity)
+
+    v.follow(WaypointPath(np.array([[0.0, 0.0], [300.0, 200.0]]), 18.0))
+    v.hold(Counting(v.guidance))
+    v.record = True
+    v.advance(2.0)
+    assert v.guidance_every == 2 and len(calls) == 120
+    bank_c = v.log_array()[:, 7]
+    assert np.all(bank_c[1::2] == bank_c[0::2])  # held over each pair of steps
 
 
 def test_impossible_speed_is_a_clear_trim_error() -> None:

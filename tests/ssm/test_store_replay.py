@@ -22,14 +22,14 @@ from ssm.sweep import run_case, tasks_for
      {"agents.count": 2, "targets.count": 2, "targets.speed": 1.0}),
     # the vehicle path model's own studies (issue 43): their stores replay too
     ("turning_radius_path_models", ("reactive", "fsoa"), 2, "average_reward",
-     {"r_c": 20, "path": "vehicle"}),
+     {"turn_radius": 20, "path": "vehicle"}),
     # the hybrid's Python annealing loop (the shared schedule and acceptance test, D70)
     ("turning_radius_hybrid", ("hybrid",), 1, "average_reward", {"path": "vehicle"}),
     ("turning_radius_aircraft", ("reactive",), 1, "average_reward",
      {"aircraft": "aerosonde", "path": "vehicle"}),
     # chapter 5 with a turning pursuer: the evaders' forecast and the physical centres (D65)
     ("turning_radius_ch5", ("dynamic",), 1, "average_uncertainty",
-     {"r_c": 20, "path": "vehicle"}),
+     {"turn_radius": 20, "path": "vehicle"}),
     # the thesis's agile planners on the Dubins vehicle, swept again under D64 and D65
     ("fig5_9_quick", ("dynamic",), 1, "average_uncertainty", {}),
     ("turning_radius", ("reactive",), 1, "average_reward", {"turn_radius": 80}),
