@@ -127,7 +127,8 @@ def estimate(scenario: Scenario, *, recorded: bool = True) -> Estimate:
             _RECORDED_COPIES * frames * frame)
         if not evasive:
             parts[f"the belief log ({plans:,} plans)"] = int(2 * plans * 4 * N)
-        trace = S * (40 * m + 30 * n + 20) if s.output.trace else 0  # trace.csv
+        # trace.csv, and agents.csv / targets.csv (a row per step and agent or target)
+        trace = S * (70 * m + 65 * n + 20) if s.output.trace else 0
         disk = (trace + frames * (n * N // 8 if evasive else 2 * N)
                 + plans * (4 * N + 600) + 100_000)
     cpu = (_START_S[process] + _START_PER_CELL_S * N

@@ -43,6 +43,8 @@ def run_mission(
     out = loop.out
     if out is not None:
         outputs = ["events.jsonl", "summary.json"] + (["trace.csv"] if loop.trace else [])
+        if loop.trace:
+            outputs += write_tidy_tables(result, loop.grid, out, scenario.targets.kind)
         if (out / "scenario.json").is_file():
             outputs.append("scenario.json")
         if loop.belief_log:
@@ -62,6 +64,20 @@ def run_mission(
         result.summary["outputs"] = sorted(outputs)
         write_json(out / "summary.json", result.summary)
     return result
+
+
+def write_tidy_tables(result: MissionResult, grid, out: Path, kind: str) -> list[str]:
+    """``agents.csv`` and ``targets.csv`` of a run folder: :mod:`ssm.tidy`'s long-form
+    tables (a row per step and agent or target, positions in metres at cell centres), the
+    same as ``ssm tables`` and ``ssm.load_run`` give. trace.csv, streamed as the mission
+    flies, stays beside them: ``ssm fly``, ``ssm export`` and the replay read it (D71)."""
+    from ssm.results import mission_arrays
+    from ssm.tidy import agents_columns, targets_columns, write_csv
+
+    arrays = mission_arrays(result)
+    write_csv(out / "agents.csv", agents_columns(arrays))
+    write_csv(out / "targets.csv", targets_columns(arrays, grid, kind))
+    return ["agents.csv", "targets.csv"]
 
 
 def _progress(total: int, enabled: bool):

@@ -85,6 +85,13 @@ def test_tidy_tables_of_a_mission_agree_with_its_run_folder_read_back(tmp_path):
             # trace.csv keeps 3 decimals of position, 4 of course, 6 of a belief
             pd.testing.assert_frame_equal(a, b, check_dtype=False, atol=1e-3, rtol=0)
         assert len(live.events) == len(back.events)
+        # the run folder's own tidy tables are the live ones, to their 7 digits
+        for name in ("agents", "targets"):
+            on_disk = pd.read_csv(tmp_path / path.stem / f"{name}.csv")
+            assert list(on_disk.columns) == list(getattr(live, name).columns)
+            pd.testing.assert_frame_equal(on_disk, getattr(live, name), check_dtype=False,
+                                          atol=0, rtol=1e-6)
+            assert f"{name}.csv" in back.summary["outputs"]
         steps, m = int(live.summary["steps"]), int(live.summary["agents"])
         assert len(live.agents) == (steps + 1) * m
         assert len(live.targets) == (steps + 1) * int(live.summary["targets"])
@@ -159,3 +166,17 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {})
+
+
+def test_the_run_folders_csv_writer_writes_what_pandas_writes(tmp_path, monkeypatch):
+    """ssm.tidy.write_csv (no pandas import in a run) against pandas' own to_csv, across
+    its block boundaries, with NaN, booleans, integers and floats."""
+    import ssm.tidy
+
+    monkeypatch.setattr(ssm.tidy, "_CSV_BLOCK", 7)
+    k = np.arange(23)
+    cols = {"t": k * 0.2, "known": k % 3 == 0, "agent": k % 4,
+            "est_x": np.where(k % 2 == 0, np.nan, k / 3.0), "belief": 1.0 / (k + 1.0)}
+    ssm.tidy.write_csv(tmp_path / "a.csv", cols)
+    assert (tmp_path / "a.csv").read_text() == pd.DataFrame(cols).to_csv(
+        index=False, float_format="%.7g")
