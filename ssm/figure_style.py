@@ -64,6 +64,7 @@ QUANTITIES: dict[str, Quantity] = {
     "targets.speed": Quantity(r"target speed $V_e$", "m/s"),
     "agents.count": Quantity(r"number of UAVs $m$"),
     "agents.comm_range": Quantity(r"communication range $L_c$", "m"),
+    "condition": Quantity("condition (section 6.7's limits)"),
     "agents.speed": Quantity(r"UAV speed $V_p$", "m/s"),
     "arena.width": Quantity(r"arena width $W$", "m"),
     "arena.length": Quantity(r"arena length $L$", "m"),
