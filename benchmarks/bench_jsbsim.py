@@ -17,8 +17,13 @@ from __future__ import annotations
 import statistics
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
+
+# this checkout's code, not the installed (editable) tree's: a side-by-side run from another
+# checkout would otherwise measure the installed one twice
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 RATE_HZ = 120.0
 SIM_SECONDS = 60.0

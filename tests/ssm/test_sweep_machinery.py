@@ -52,8 +52,11 @@ def test_a_second_sweep_on_a_running_store_is_refused_in_one_line(tmp_path, caps
     assert err.count("\n") == 1
     assert "another sweep (pid " in err and "is running on" in err and "or another --out" in err
     assert not (out / "results.sqlite").exists()  # refused before the store was made
-    # released (as by the holder's exit), the same command runs
-    assert main(["sweep", str(EXP), "--cases", "1", "--out", str(out), "--quiet"]) == 0
+    # released (as by the holder's exit), the same command runs (on 10 s missions: the
+    # lock is what is tested, not the 72 missions)
+    assert main(["sweep", str(EXP), "--cases", "1", "--out", str(out), "--quiet",
+                 "--set", "time.duration=10", "--workers", "1"]) == 0
+    assert len(ResultsStore.open_existing(out / "results.sqlite").done_keys()) == 72
 
 
 def test_the_lock_is_held_for_the_sweep_and_released_after(tmp_path):
