@@ -66,6 +66,23 @@ def cells_summary(j, cells):
     return (sum(v[1] > 0 for v in r), sum(v[2] < 0 for v in r), sum(v[0] >= 0 for v in r), len(r))
 
 
+C12 = ["condition", "agents.comm_range"]
+
+
+def c12_lines(d, metric):
+    """Per condition and range: cooperative - non-cooperative (paired), its share of the
+    non-cooperative mean, and each team's mean relative to its own at the case study."""
+    j = paired(d, "cooperative", "noncooperative", metric, C12)
+    base = j.xs("case study", level="condition").groupby(level="agents.comm_range")[["a", "b"]].mean()
+    out = []
+    for (cond, rng), g in j.groupby(level=C12, sort=False):
+        rel = g["diff"].mean() / g.b.mean()
+        ca, cb = g.a.mean() / base.a[rng] - 1.0, g.b.mean() / base.b[rng] - 1.0
+        out.append(f"{cond}, L_c {rng}: coop - noncoop {fmt(g['diff'])} ({rel:+.1%}); "
+                   f"against the case study: coop {ca:+.0%}, noncoop {cb:+.0%}")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("results", nargs="?", default="docs/results")
@@ -128,6 +145,11 @@ def main():
     q = S("fig6_17_quick")
     for n in (3, 5):
         print(f"  n = {n}: coop - noncoop", fmt(paired(q[q["targets.count"] == n], "cooperative", "noncooperative", "average_reward", ["targets.count"])["diff"]))
+
+    print("C7/C12 Figs. 6.17-6.40 reduced (fig6_17-6_40_quick_random / _evasive)")
+    for kind, metric in (("random", "average_reward"), ("evasive", "average_uncertainty")):
+        for line in c12_lines(S(f"fig6_17-6_40_quick_{kind}"), metric):
+            print(f"  {kind} {line}")
 
     print("C9/C10 chapter 6, cooperative - non-cooperative per cell")
     for name, metric, cells in [("fig6_5", "average_reward", R), ("fig6_6", "average_reward", R),
