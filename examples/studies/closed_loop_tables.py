@@ -29,7 +29,7 @@ from aircraft.folders import SPEC_FILE  # noqa: E402
 from aircraft.jsbsim_load import JSBSIM_ROOT  # noqa: E402
 from aircraft.models import get_spec  # noqa: E402
 from ssm.vehicle import WaypointPath  # noqa: E402
-from tests.flight._polyline import distance_to_polyline  # noqa: E402
+from tests.aircraft._patterns import fly_square, square_cross_track  # noqa: E402
 
 SHIPPED = {"aerosonde": 100.0, "skywalker_x8": 100.0, "c172p": 1000.0}
 # as tests/aircraft/test_own_aircraft.py: (cruise m/s, bank limit deg, design altitude m)
@@ -66,17 +66,7 @@ def main() -> int:
         course = np.degrees(a[:, 8])
         settle, over = _settle(a[:, 0], course - 90.0, 5.0), course.max() - 90.0
         bank = math.degrees(np.abs(a[:, 5]).max() - v.spec.bank_limit)
-        side = 10.0 * r
-        sq = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0], [side, 0]], float)
-        v.reset(0.0, 0.0, 0.0)
-        v.follow(WaypointPath(sq, v.speed))
-        v.advance(4.2 * side / v.speed)
-        a = v.log_array()
-        x, y = a[:, 1], a[:, 2]
-        d = distance_to_polyline(x, y, sq[:5])
-        along = np.maximum(np.abs(x - side / 2), np.abs(y - side / 2))
-        mid = (along > 0.45 * side) & (
-            np.minimum(np.abs(x - side / 2), np.abs(y - side / 2)) < 0.25 * side)
+        d, mid = square_cross_track(*fly_square(v))
         print(f"{name:<14} {v.guidance_every:>5}  {settle:>10.1f}  {over:>15.1f}  {bank:>21.2f}  "
               f"{np.sqrt(np.mean(d**2)) / r:.3f}, {np.sqrt(np.mean(d[mid]**2)) / r:.3f}")
     return 0

@@ -14,7 +14,7 @@ from aircraft.models import get_spec
 from aircraft.trim import TrimError
 from flight.guidance import L1Guidance
 from ssm.vehicle import Vehicle, VehicleFault, WaypointPath
-from tests.flight._polyline import distance_to_polyline
+from tests.aircraft._patterns import fly_square, square_cross_track
 
 ALT = {"aerosonde": 100.0, "skywalker_x8": 100.0, "c172p": 1000.0}
 # Stated closed-loop requirements (docs/aircraft.md), per aircraft: 90-degree course step
@@ -102,20 +102,13 @@ def test_altitude_step_20_m(vehicle: JSBSimVehicle) -> None:
 def test_square_pattern_cross_track(vehicle: JSBSimVehicle) -> None:
     r = vehicle.min_turn_radius
     side = 10.0 * r
-    sq = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0], [side, 0]])
-    vehicle.reset(0.0, 0.0, 0.0)
-    vehicle.follow(WaypointPath(sq, vehicle.speed))
-    vehicle.advance(4.2 * side / vehicle.speed)
-    a = vehicle.log_array()
-    t, x, y = a[:, 0], a[:, 1], a[:, 2]
-    closed = sq[:5]
-    d = distance_to_polyline(x, y, closed)
+    a, square = fly_square(vehicle)
+    t = a[:, 0]
+    d, mid = square_cross_track(a, square)
     # stated bound: RMS cross-track over the whole pattern, corners included (no turn
     # tighter than r_min can stay on a square), below 0.25 r_min; the same over the
     # middle half of each side (where the corner's overshoot is being taken out) 0.2 r_min
     assert np.sqrt(np.mean(d**2)) < 0.25 * r
-    along = np.maximum(np.abs(x - side / 2), np.abs(y - side / 2))
-    mid = (along > 0.45 * side) & (np.minimum(np.abs(x - side / 2), np.abs(y - side / 2)) < 0.25 * side)
     assert mid.sum() > 100
     assert np.sqrt(np.mean(d[mid] ** 2)) < 0.2 * r
     assert np.abs(a[:, 3] - vehicle.altitude).max() < 8.0

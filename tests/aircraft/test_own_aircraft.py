@@ -6,7 +6,6 @@ one line."""
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import shutil
@@ -20,6 +19,7 @@ from aircraft.folders import SEARCH_PATH_ENV, SPEC_FILE, folder_spec
 from aircraft.jsbsim_load import FT, JSBSIM_ROOT, LB
 from aircraft.models import available_models, get_spec
 from ssm.cli import main
+from tests.aircraft._patterns import fly_square, square_cross_track
 
 # name: (cruise m/s, bank limit deg, design altitude m): pilots' round numbers, no tuning
 OWN = {"J3Cub": (30.0, 30.0, 100.0), "c172x": (50.0, 30.0, 1000.0), "DHC6": (60.0, 30.0, 1000.0)}
@@ -92,28 +92,15 @@ def test_the_stall_speed_agrees_with_the_lowest_speed_that_trims(own):
 @pytest.mark.parametrize("name", list(OWN))
 def test_a_square_pattern_is_tracked_within_a_fifth_of_the_turning_radius(own, name):
     from aircraft.jsbsim_vehicle import JSBSimVehicle
-    from ssm.vehicle import WaypointPath
 
     s = get_spec(own[name])
     v = JSBSimVehicle(own[name], s.cruise_speed, s.design_altitude, record=True)
     r = v.min_turn_radius
-    side = 10.0 * r
-    sq = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0], [side, 0]], float)
-    v.reset(0.0, 0.0, 0.0)
-    v.follow(WaypointPath(sq, v.speed))
-    v.advance(4.2 * side / v.speed)
-    a = v.log_array()
-    x, y = a[:, 1], a[:, 2]
-    d = np.min([_to_segment(x, y, p, q) for p, q in itertools.pairwise(sq[:5])], axis=0)
+    a, square = fly_square(v)
+    d, _mid = square_cross_track(a, square)
     assert np.sqrt(np.mean(d**2)) <= 0.2 * r  # issue 44's target, corners included
     assert np.abs(a[:, 3] - v.altitude).max() < 15.0
     assert np.abs(a[:, 4] / v.speed - 1.0).max() < 0.15
-
-
-def _to_segment(x, y, p, q):
-    ab = q - p
-    t = np.clip(((x - p[0]) * ab[0] + (y - p[1]) * ab[1]) / ab.dot(ab), 0.0, 1.0)
-    return np.hypot(x - p[0] - t * ab[0], y - p[1] - t * ab[1])
 
 
 def _scaled_case_study(path: Path, model: str, speed: float, r: float) -> Path:

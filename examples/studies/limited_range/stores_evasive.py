@@ -6,27 +6,12 @@ initial conditions via first_detection_s / first replans is not possible; we che
 correlation of cases instead)."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pandas as pd
-
-ROOT = Path(__file__).resolve().parents[3]
-RUNS = ROOT / "docs" / "results" / "limited_range"  # the diagnostic missions' records
-sys.path.insert(0, str(ROOT))
-import ssm  # noqa: E402
+from _stores import by_range  # this folder is on sys.path when run as a script
 
 S = {"inf": "fig6_12", "50": "fig6_15", "30": "fig6_16"}
 ax = ["agents.count", "targets.count", "targets.speed"]
-dfs = []
-for lc, name in S.items():
-    d = ssm.load_results(ROOT / "docs" / "results" / f"{name}.sqlite")
-    d = d[d.status == "completed"].copy()
-    d["Lc"] = lc
-    dfs.append(d)
-df = pd.concat(dfs)
-df["plans"] = df["timing.planning_time_s.count"]
-df["plans_per_round"] = df.plans / df.replans
+df = by_range(S)
 piv = df.pivot_table(index=[*ax, "case"], columns=["planner", "Lc"], values="average_uncertainty")
 print("missions per store/planner:", df.groupby(["Lc", "planner"]).size().to_dict())
 # per-cell means

@@ -3,27 +3,12 @@ fig6_13 (50 m), fig6_14 (30 m). Paired by (cell, case) (same seed: the cell dict
 axes only)."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pandas as pd
-
-ROOT = Path(__file__).resolve().parents[3]
-RUNS = ROOT / "docs" / "results" / "limited_range"  # the diagnostic missions' records
-sys.path.insert(0, str(ROOT))
-import ssm  # noqa: E402
+from _stores import by_range  # this folder is on sys.path when run as a script
 
 S = {"inf": "fig6_5", "50": "fig6_13", "30": "fig6_14"}
 ax = ["agents.count", "targets.p_stay", "targets.count"]
-dfs = []
-for lc, name in S.items():
-    d = ssm.load_results(ROOT / "docs" / "results" / f"{name}.sqlite")
-    d = d[d.status == "completed"].copy()
-    d["Lc"] = lc
-    dfs.append(d)
-df = pd.concat(dfs)
-df["plans"] = df["timing.planning_time_s.count"]
-df["plans_per_round"] = df.plans / df.replans
+df = by_range(S)
 c, n = "cooperative", "noncooperative"
 val = ["average_reward", "mean_known", "detections", "losses", "redetections", "targets_detected", "first_detection_s"]
 g = df.groupby(["planner", "Lc"])[val].mean()
