@@ -42,7 +42,7 @@ bench: $(KERNELS) $(BYTECODE)
 
 # docs/figures/ redrawn: every study's figure from its committed store (nothing recomputed),
 # and the case studies' run figures and replay from fresh runs (docs/figures.md)
-STORES := aircraft_scale10 fig4_18 fig5_8 fig6_5 fig6_12 fig6_13 fig6_14 fig6_15 fig6_16 \
+STORES := aircraft_scale10 fig4_18 fig5_8 fig5_9 fig6_5 fig6_12 fig6_13 fig6_14 fig6_15 fig6_16 \
 	turning_radius turning_radius_ch5 turning_radius_path_models
 figures: $(KERNELS)
 	for s in $(STORES); do $(BIN)/ssm plot docs/results/$$s.sqlite --out docs/figures || exit 1; done

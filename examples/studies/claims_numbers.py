@@ -131,6 +131,13 @@ def main():
         j = paired(q[q["targets.speed"] == v], "dynamic", "fixed_pattern", "average_uncertainty", ["targets.speed", "targets.count"])
         print(f"  fig5_9_quick V_t = {v}: dynamic - fixed {fmt(j['diff'], 1)} ({j.a.mean():.1f} vs {j.b.mean():.1f})")
     print(S("limits_ch5").groupby(["arena.width", "targets.speed"]).average_uncertainty.mean().round(0).unstack().to_string())
+    f = S("fig5_9")
+    j = paired(f, "dynamic", "fixed_pattern", "average_uncertainty", ["targets.speed", "targets.count"])
+    up, down, ge, n = cells_summary(j, ["targets.speed", "targets.count"])
+    rel = j.groupby(level=["targets.speed", "targets.count"]).apply(lambda x: x["diff"].mean() / x.b.mean())
+    print(f"  fig5_9 (r_c = 5 m, 30 cases): dynamic - fixed CI below 0 in {down}/{n} feasible cells, "
+          f"{rel.min():+.0%}..{rel.max():+.0%}, dynamic higher in {int((j['diff'] > 0).sum())} of {len(j)} pairs; "
+          f"fixed pattern infeasible at V_t {sorted(f[f.status == 'infeasible']['targets.speed'].unique())}")
 
     print("C6 Fig. 5.8 / Table 5.1 (fig5_8)")
     d = S("fig5_8")
