@@ -96,3 +96,27 @@ def test_the_anytime_numbers_quoted_are_the_stores(page):
         assert oe == other
         quoted = f"{dm:+.3f} [{dm - dh:+.3f}, {dm + dh:+.3f}]"
         assert quoted in page and quoted in chapter4, quoted
+
+
+def test_the_fig_5_9_and_limits_numbers_quoted_are_the_stores(page):
+    """C5's Fig. 5.9 and C7/C12's reduced Figs. 6.17-6.40 as docs/claims.md quotes them."""
+    st = _study()
+    results = ROOT / "docs" / "results"
+    f = ssm.load_results(results / "fig5_9.sqlite")
+    cells = ["targets.speed", "targets.count"]
+    j = st.paired(f, "dynamic", "fixed_pattern", "average_uncertainty", cells)
+    assert st.cells_summary(j, cells)[1:] == (16, 0, 16) and "16/16 feasible cells" in page
+    assert int((j["diff"] > 0).sum()) == 0 and "0 of 480 pairs" in page
+    r = st.paired(ssm.load_results(results / "fig6_17-6_40_quick_random.sqlite"),
+                  "cooperative", "noncooperative", "average_reward", st.C12)
+    quoted = {("180 m", "inf"): "+0.491 [+0.328, +0.654]", ("140 m", 30.0): "+0.060 [-0.023, +0.143]",
+              ("180 m", 30.0): "+0.084 [-0.088, +0.255]", ("r_c = 5 m", 30.0): "+0.099 [+0.062, +0.137]"}
+    for (cond, rng), text in quoted.items():
+        assert st.fmt(r.xs((cond, rng), level=st.C12)["diff"]).startswith(text), (cond, rng)
+        assert text in page, text
+    e = st.paired(ssm.load_results(results / "fig6_17-6_40_quick_evasive.sqlite"),
+                  "cooperative", "noncooperative", "average_uncertainty", st.C12)
+    assert st.fmt(e.xs(("r_c = 5 m", 30.0), level=st.C12)["diff"], 1).startswith(
+        "-4.1 [-7.1, -1.1]") and "-4.1 [-7.1, -1.1]" in page
+    rel = e.xs(("140 m", "inf"), level=st.C12)
+    assert round(100 * rel["diff"].mean() / rel.b.mean(), 1) == -91.5 and "-91.5 % at" in page
