@@ -470,7 +470,9 @@ def cmd_sweep(args) -> int:
               "resume", file=sys.stderr)
         return 130
     print(f"{exp.name}: {outcome.total} cases, {outcome.already_done} already stored, "
-          f"{outcome.ran} run now ({outcome.failed} failed); store {outcome.store}")
+          f"{outcome.ran} run now ({outcome.failed} failed"
+          + (f", {outcome.infeasible} infeasible for their planner: recorded, not flown"
+             if outcome.infeasible else "") + f"); store {outcome.store}")
     print(f"next: ssm report {out}   and   ssm plot {out}")
     return EXIT_OK if outcome.failed == 0 else EXIT_FAILED
 

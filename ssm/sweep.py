@@ -340,9 +340,10 @@ class SweepOutcome:
     total: int
     already_done: int
     ran: int
-    failed: int
+    failed: int  # cases that ended in an error or a vehicle fault
     wall_s: float = 0.0  # time of the whole call
     bookkeeping_s: float = 0.0  # of which: writing the store and drawing the bar (main process)
+    infeasible: int = 0  # cases whose planner cannot run the cell (recorded, not run, not failed)
 
 
 def experiment_record(exp: Experiment, cases: int) -> dict[str, Any]:
@@ -443,7 +444,7 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
         done = store.done_keys()
         todo = [c for c in all_cases if c.key not in done]
         already = len(all_cases) - len(todo)
-        ran = failed = 0
+        ran = failed = infeasible = 0
         t0 = time.perf_counter()
         bookkeeping = 0.0
         if todo:
@@ -456,7 +457,8 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
                     b0 = time.perf_counter()
                     store.add(row)
                     ran += 1
-                    failed += row.status != "completed"
+                    infeasible += row.status == "infeasible"
+                    failed += row.status not in ("completed", "infeasible")
                     if bar is not None:
                         bar.update(1)
                         if failed:
@@ -468,7 +470,7 @@ def _sweep(exp: Experiment, store_path: Path, n_cases: int, workers: int | None,
                 if executor is not cluster:
                     executor.close()
         return SweepOutcome(store_path, len(all_cases), already, ran, failed,
-                            time.perf_counter() - t0, bookkeeping)
+                            time.perf_counter() - t0, bookkeeping, infeasible)
     finally:
         store.close()
 

@@ -249,3 +249,29 @@ def test_ssm_run_writes_the_case_study_figures(tmp_path):
                                  replay.grid.n_cells)
     steps = [replay.step_at(t) for t in replay.map_times]
     assert (replay.maps.sum(axis=2) == res.belief[steps]).all()
+
+
+def test_a_sweep_with_infeasible_cells_succeeds_and_says_so(tmp_path, capsys):
+    """Fig. 5.8-5.11's fixed pattern cannot run fast evaders: those cases are recorded as
+    infeasible by design, so the sweep is not a failure (exit 0) and says what they are."""
+    from ssm.cli import main
+
+    exp = tmp_path / "exp.toml"
+    exp.write_text(f"""
+name = "infeasible"
+scenario = "{ROOT / 'examples' / 'chapter5_case_study.toml'}"
+seed = 3
+cases = 1
+planners = ["fixed_pattern"]
+metrics = ["average_uncertainty"]
+
+[set]
+"time.duration" = 5.0
+
+[axes]
+"targets.speed" = [1.0, 3.0]
+""")
+    assert main(["sweep", str(exp), "--out", str(tmp_path / "res"), "--quiet",
+                 "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "(0 failed, 1 infeasible for their planner: recorded, not flown)" in out
