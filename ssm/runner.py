@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ssm.grid import Grid
 from ssm.recording import write_json
 from ssm.replay import REPLAY_FILE, map_arrays, write_map_log
 from ssm.results import MissionResult
@@ -66,7 +67,7 @@ def run_mission(
     return result
 
 
-def write_tidy_tables(result: MissionResult, grid, out: Path, kind: str) -> list[str]:
+def write_tidy_tables(result: MissionResult, grid: Grid, out: Path, kind: str) -> list[str]:
     """``agents.csv`` and ``targets.csv`` of a run folder: :mod:`ssm.tidy`'s long-form
     tables (a row per step and agent or target, positions in metres at cell centres), the
     same as ``ssm tables`` and ``ssm.load_run`` give. trace.csv, streamed as the mission
