@@ -48,7 +48,7 @@ figures: $(KERNELS)
 	for s in $(STORES); do $(BIN)/ssm plot docs/results/$$s.sqlite --out docs/figures || exit 1; done
 	$(BIN)/python examples/studies/anytime.py docs/results/anytime_ch4.sqlite \
 		docs/results/anytime_ch4_pomcp.sqlite docs/results/anytime_ch4_hybrid.sqlite \
-		--out docs/figures/anytime_ch4.png
+		docs/results/anytime_ch4_greedy.sqlite --out docs/figures/anytime_ch4.png
 	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --out runs/figures/ch4 --quiet
 	$(BIN)/ssm run examples/chapter4_case_study.toml --planner reactive --seed 1 --vehicle dubins \
 		--set agents.turn_radius=20 --out runs/figures/ch4_dubins --quiet

@@ -1,8 +1,8 @@
 """Anytime profiles at equal planning time (issue 49 item 3): reward against CPU per plan
-for FSOA, the reactive and hybrid planners and POMCP on the chapter 4 case study, from the
-stores of examples/experiments/anytime_ch4.toml, anytime_ch4_pomcp.toml and
-anytime_ch4_hybrid.toml (same seed: case i of every planner and effort meets the same
-targets).
+for FSOA, the reactive and hybrid planners and POMCP on the chapter 4 case study, with the
+greedy planner as one point, from the stores of examples/experiments/anytime_ch4.toml,
+anytime_ch4_pomcp.toml, anytime_ch4_hybrid.toml and anytime_ch4_greedy.toml (same seed: case
+i of every planner and effort meets the same targets).
 
 Prints one Markdown row per (planner, effort): mean reward with its 95 % interval, mean CPU
 per plan, and the paired difference against the reactive planner at 150 iterations (the
@@ -27,14 +27,16 @@ REFERENCE = ("reactive", 150)  # the planner and effort the others are paired ag
 
 
 def profile(stores: list[Path]) -> pd.DataFrame:
-    """One row per completed mission: planner, effort (its iterations or simulations),
-    case, reward, CPU per plan (s)."""
+    """One row per completed mission: planner, effort (its iterations or simulations; 0
+    for a planner without one, whose store has no effort axis: greedy), case, reward, CPU
+    per plan (s)."""
     frames = []
     for store in stores:
         d = ssm.load_results(store)
         d = d[d.status == "completed"]
+        effort = d.effort.astype(int) if "effort" in d else 0
         frames.append(pd.DataFrame({
-            "planner": d.planner, "effort": d.effort.astype(int), "case": d.case,
+            "planner": d.planner, "effort": effort, "case": d.case,
             "reward": d.average_reward, "cpu": d["timing.planning_cpu_s.mean"]}))
     return pd.concat(frames, ignore_index=True)
 
@@ -101,7 +103,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("stores", nargs="*", type=Path,
                     default=[Path("results/anytime_ch4"), Path("results/anytime_ch4_pomcp"),
-                             Path("results/anytime_ch4_hybrid")])
+                             Path("results/anytime_ch4_hybrid"), Path("results/anytime_ch4_greedy")])
     ap.add_argument("--out", type=Path, help="draw the profile into this image file")
     args = ap.parse_args()
     p = profile(args.stores)
@@ -109,7 +111,8 @@ def main() -> None:
     print("| planner | effort | cases | reward (95 % CI) | CPU per plan | vs reactive 150 (paired) |")
     print("|---|---|---|---|---|---|")
     for r in t.itertuples():
-        print(f"| {display_name(r.planner)} | {r.effort} | {r.cases} | {r.reward:.3f} "
+        effort = r.effort if r.effort else "–"  # (greedy: no effort to vary)
+        print(f"| {display_name(r.planner)} | {effort} | {r.cases} | {r.reward:.3f} "
               f"± {r.reward_ci:.3f} | {r.cpu_ms:.2f} ms | {r.diff:+.3f} ± {r.diff_ci:.3f} |")
     for against in ("reactive", "hybrid"):
         if against not in set(t.planner) or "pomcp" not in set(t.planner):
