@@ -75,6 +75,9 @@ def targets_frame(a: MissionArrays, grid: Grid, kind: str) -> pd.DataFrame:
     return pd.DataFrame(targets_columns(a, grid, kind))
 
 
+_CSV_BLOCK = 50_000  # rows formatted at a time
+
+
 def write_csv(path: Path, cols: Columns) -> None:
     """``cols`` as CSV the way pandas writes it with ``float_format="%.7g"`` (empty for NaN,
     True/False for booleans), without importing pandas: a run folder's tables cost a run
@@ -94,9 +97,6 @@ def write_csv(path: Path, cols: Columns) -> None:
                 else:
                     text.append(["" if x != x else format(x, ".7g") for x in v.tolist()])
             w.writerows(zip(*text, strict=True))
-
-
-_CSV_BLOCK = 50_000
 
 
 def series_frame(a: MissionArrays, kind: str) -> pd.DataFrame:
