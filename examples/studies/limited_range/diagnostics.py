@@ -77,7 +77,6 @@ def install_share_plans(loop: MissionLoop) -> None:
     def plan(trigger, k, poses, targets):
         agents, planning._due = planning._due, None
         order = range(len(planning.planners)) if agents is None else agents
-        neighbours(poses[:, :2], dist.comm_range)
         fresh: dict[int, AgentPlan] = {}
         for a in order:
             if a in fresh:
@@ -149,14 +148,14 @@ def main() -> None:
 
     def plan_hook(trigger, k, poses, targets):
         pr = orig_plan(trigger, k, poses, targets)
-        for _i, ag in enumerate(pr.planned):
+        for ag in pr.planned:
             r = pr.agent_plans[ag] if pr.agent_plans is not None else None
             if r is None:
                 continue
             rounds.append({"k": k, "agent": ag, "group": list(r.group), "shared": bool(r.shared),
                            "trigger": trigger, "cpu": float(r.planning_cpu_s),
                            "wall": float(r.planning_time_s),
-                           "paths": [p for p in r.plan.paths] if True else None,
+                           "paths": list(r.plan.paths),
                            "monitors": r.own("monitors") if a.kind == "random" else []})
         return pr
 
